@@ -1,0 +1,279 @@
+"""The G-buffer: linear depth (guard band included), optional normals, camera.
+
+The ``.npz`` interchange format (SPEC 9) holds
+
+* ``depth``: ``(H, W)`` float32 or float64, linear, ``inf`` for sky, guard band included;
+* ``normals`` (optional): ``(H, W, 3)`` view-space unit normals facing the camera;
+* ``fx, fy, cx, cy`` (perspective) or ``sx, sy, cx, cy`` (orthographic): float scalars;
+* ``gx, gy``: int scalars, guard band per side (columns, rows).
+
+Every command reads this format; :func:`load_gbuffer` validates it and names the problem
+when a file is malformed.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .camera import Camera, OrthographicCamera, PerspectiveCamera, camera_from_dict
+
+__all__ = ["GBuffer", "load_gbuffer", "save_gbuffer", "normals_from_depth", "validate_depth"]
+
+
+def validate_depth(depth, *, name: str = "depth") -> np.ndarray:
+    """Check a linear depth buffer and return it as a float array.
+
+    Accepts float32/float64 (float16 is promoted to float32, integers to float64 as in
+    scikit-image). Rejects NaN, zero, negative and ``-inf`` values, and anything not 2-D.
+    """
+    d = np.asarray(depth)
+    if d.dtype == object or not (np.issubdtype(d.dtype, np.floating)
+                                 or np.issubdtype(d.dtype, np.integer)):
+        raise TypeError(f"{name} must be a real-valued array, got dtype {d.dtype}")
+    if d.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D array (H, W), got shape {d.shape}")
+    if d.shape[0] < 2 or d.shape[1] < 2:
+        raise ValueError(f"{name} must be at least 2 x 2 pixels, got shape {d.shape}")
+    if d.dtype == np.float16:
+        d = d.astype(np.float32)
+    elif np.issubdtype(d.dtype, np.integer):
+        d = d.astype(np.float64)
+    nan = np.isnan(d)
+    if nan.any():
+        r, c = np.argwhere(nan)[0]
+        raise ValueError(f"{name} contains {int(nan.sum())} NaN values (first at row {r}, "
+                         f"column {c})")
+    bad = ~(d > 0)
+    if bad.any():
+        r, c = np.argwhere(bad)[0]
+        raise ValueError(f"{name} must be positive (linear depth, +inf for sky); "
+                         f"{int(bad.sum())} values are <= 0 or -inf (first {d[r, c]} at row "
+                         f"{r}, column {c})")
+    return d
+
+
+def _validate_normals(normals, shape) -> np.ndarray:
+    n = np.asarray(normals)
+    if not np.issubdtype(n.dtype, np.floating):
+        raise TypeError(f"normals must be floating point, got dtype {n.dtype}")
+    if n.shape != tuple(shape) + (3,):
+        raise ValueError(f"normals must have shape {tuple(shape) + (3,)} to match depth, "
+                         f"got {n.shape}")
+    return n
+
+
+@dataclass(frozen=True)
+class GBuffer:
+    """A depth buffer with its camera and guard band.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (H, W)
+        Linear depth ``d = -z_view``, ``inf`` for sky, guard band included.
+    camera : PerspectiveCamera or OrthographicCamera
+        Intrinsics of the whole buffer.
+    gx, gy : int
+        Guard band columns / rows on each side; AO is produced for the inner
+        ``(H - 2 gy) x (W - 2 gx)`` pixels.
+    normals : ndarray of shape (H, W, 3), optional
+        View-space unit normals; reconstructed from depth when absent.
+    """
+
+    depth: np.ndarray
+    camera: Camera
+    gx: int = 0
+    gy: int = 0
+    normals: np.ndarray | None = None
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self):
+        d = validate_depth(self.depth)
+        object.__setattr__(self, "depth", d)
+        if not isinstance(self.camera, Camera):
+            raise TypeError(f"camera must be a PerspectiveCamera or OrthographicCamera, got "
+                            f"{type(self.camera).__name__}")
+        for name in ("gx", "gy"):
+            g = getattr(self, name)
+            if isinstance(g, (bool, np.bool_)) or int(g) != g:
+                raise TypeError(f"guard band {name} must be an integer, got {g!r}")
+            if int(g) < 0:
+                raise ValueError(f"guard band {name} must be >= 0, got {g}")
+            object.__setattr__(self, name, int(g))
+        h, w = d.shape
+        if 2 * self.gx >= w or 2 * self.gy >= h:
+            raise ValueError(f"guard band (gx={self.gx}, gy={self.gy}) leaves no inner pixels "
+                             f"in a {h} x {w} buffer")
+        if not np.isfinite(d[self.gy:h - self.gy, self.gx:w - self.gx]).any():
+            pass  # an all-sky image is valid input; its AO is simply 1 everywhere
+        if self.normals is not None:
+            n = _validate_normals(self.normals, d.shape)
+            object.__setattr__(self, "normals", n)
+
+    # -- geometry ---------------------------------------------------------------------
+    @property
+    def shape(self):
+        return self.depth.shape
+
+    @property
+    def inner_shape(self):
+        h, w = self.depth.shape
+        return h - 2 * self.gy, w - 2 * self.gx
+
+    @property
+    def inner(self):
+        """Slices selecting the inner (non-guard) pixels."""
+        h, w = self.depth.shape
+        return slice(self.gy, h - self.gy), slice(self.gx, w - self.gx)
+
+    @property
+    def sky(self) -> np.ndarray:
+        """Boolean mask of sky pixels (``depth == inf``)."""
+        return np.isinf(self.depth)
+
+    def positions(self) -> np.ndarray:
+        """View-space position of every pixel centre, ``(H, W, 3)`` (sky: non-finite)."""
+        if "positions" not in self._cache:
+            self._cache["positions"] = self.camera.positions(self.depth)
+        return self._cache["positions"]
+
+    def view_normals(self) -> np.ndarray:
+        """The given normals, or normals reconstructed from depth
+        (:func:`normals_from_depth`), as float64 ``(H, W, 3)``."""
+        if "normals" not in self._cache:
+            if self.normals is not None:
+                n = np.asarray(self.normals, np.float64)
+                length = np.linalg.norm(n, axis=-1, keepdims=True)
+                finite = np.isfinite(self.depth)
+                if np.any(finite & ~(length[..., 0] > 0)):
+                    raise ValueError("normals contain zero-length or NaN vectors at non-sky "
+                                     "pixels")
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    n = np.where(finite[..., None], n / length, 0.0)
+            else:
+                n = normals_from_depth(self.depth, self.camera)
+            self._cache["normals"] = n
+        return self._cache["normals"]
+
+    def crop_inner(self) -> "GBuffer":
+        """The inner image as a G-buffer without guard band."""
+        rs, cs = self.inner
+        n = None if self.normals is None else self.normals[rs, cs]
+        return GBuffer(self.depth[rs, cs], self.camera.with_offset(self.gx, self.gy), 0, 0, n)
+
+    def to_npz_dict(self) -> dict:
+        out = {"depth": self.depth, "gx": np.int64(self.gx), "gy": np.int64(self.gy)}
+        out.update({k: np.float64(v) for k, v in self.camera.to_dict().items()})
+        if self.normals is not None:
+            out["normals"] = self.normals
+        return out
+
+
+def save_gbuffer(path, gbuffer: GBuffer) -> None:
+    """Write a G-buffer ``.npz`` (SPEC 9) atomically (temporary file, then rename)."""
+    path = os.fspath(path)
+    tmp = f"{path}.tmp-{os.getpid()}.npz"
+    try:
+        np.savez_compressed(tmp, **gbuffer.to_npz_dict())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def load_gbuffer(path) -> GBuffer:
+    """Read and validate a G-buffer ``.npz``; errors name the file and the problem."""
+    path = os.fspath(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except FileNotFoundError:
+        raise FileNotFoundError(f"G-buffer file not found: {path}") from None
+    except Exception as exc:  # zipfile.BadZipFile, ValueError, OSError, ...
+        raise ValueError(f"cannot read G-buffer {path}: not a valid .npz file ({exc})") from None
+    try:
+        return gbuffer_from_dict(data)
+    except (KeyError, ValueError, TypeError) as exc:
+        raise type(exc)(f"invalid G-buffer {path}: {exc}") from None
+
+
+def gbuffer_from_dict(data) -> GBuffer:
+    """G-buffer from a mapping with the ``.npz`` keys of SPEC 9."""
+    if "depth" not in data:
+        raise KeyError("missing array 'depth'")
+    cam_keys = {k: _scalar(data[k], k) for k in ("fx", "fy", "sx", "sy", "cx", "cy") if k in data}
+    for k in ("cx", "cy"):
+        if k not in cam_keys:
+            raise KeyError(f"missing camera scalar '{k}'")
+    camera = camera_from_dict(cam_keys)
+    gx = int(_scalar(data["gx"], "gx")) if "gx" in data else 0
+    gy = int(_scalar(data["gy"], "gy")) if "gy" in data else 0
+    normals = data["normals"] if "normals" in data else None
+    return GBuffer(np.asarray(data["depth"]), camera, gx, gy, normals)
+
+
+def _scalar(value, name):
+    a = np.asarray(value)
+    if a.size != 1:
+        raise ValueError(f"'{name}' must be a scalar, got shape {a.shape}")
+    return a.reshape(()).item()
+
+
+def normals_from_depth(depth, camera: Camera) -> np.ndarray:
+    """View-space normals reconstructed from a depth buffer.
+
+    Per axis, the tangent is taken toward the neighbour whose depth differs least
+    (left or right, up or down), so a pixel next to a depth discontinuity uses the
+    surface it belongs to. ``n = normalize(t_v x t_u)`` oriented to face the camera
+    (``n . V > 0``). A pixel with no finite neighbour along an axis, and every sky
+    pixel, gets the view vector ``V`` (sky: zeros).
+
+    Returns
+    -------
+    ndarray of shape (H, W, 3), float64
+    """
+    depth = validate_depth(depth).astype(np.float64)
+    p = camera.positions(depth)
+    h, w = depth.shape
+    finite = np.isfinite(depth)
+
+    def tangent(axis):
+        # forward and backward differences along one axis; inf where a neighbour is sky
+        fwd = np.full((h, w, 3), np.nan)
+        bwd = np.full((h, w, 3), np.nan)
+        dfw = np.full((h, w), np.inf)
+        dbw = np.full((h, w), np.inf)
+        sl_a = [slice(None)] * 2
+        sl_b = [slice(None)] * 2
+        sl_a[axis] = slice(0, -1)
+        sl_b[axis] = slice(1, None)
+        a, b = tuple(sl_a), tuple(sl_b)
+        ok = finite[a] & finite[b]
+        with np.errstate(invalid="ignore"):
+            diff = p[b] - p[a]
+            dd = np.abs(depth[b] - depth[a])
+        fwd[a] = np.where(ok[..., None], diff, np.nan)
+        dfw[a] = np.where(ok, dd, np.inf)
+        bwd[b] = np.where(ok[..., None], diff, np.nan)
+        dbw[b] = np.where(ok, dd, np.inf)
+        use_fwd = dfw <= dbw
+        t = np.where(use_fwd[..., None], fwd, bwd)
+        valid = np.isfinite(np.minimum(dfw, dbw))
+        return t, valid
+
+    tu, ok_u = tangent(1)
+    tv, ok_v = tangent(0)
+    u, v = camera.pixel_grid(h, w)
+    view = camera.view_dirs(u, v)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.cross(tv, tu)
+        length = np.linalg.norm(n, axis=-1, keepdims=True)
+        n = n / length
+    good = ok_u & ok_v & (length[..., 0] > 0) & np.all(np.isfinite(n), axis=-1)
+    n = np.where(good[..., None], n, view)
+    flip = np.sum(n * view, axis=-1) < 0
+    n[flip] *= -1
+    n[~finite] = 0.0
+    return n

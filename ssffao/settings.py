@@ -1,0 +1,180 @@
+"""The one validated settings object of ssffao."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+
+from .falloff import Falloff, make_falloff
+
+__all__ = ["Settings", "METHODS"]
+
+METHODS = ("ssffao", "mipmap", "sparse", "dense")
+
+
+def _int_in(name, value, lo, hi):
+    if isinstance(value, bool) or not isinstance(value, (int,)) and not (
+            hasattr(value, "__index__")):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise TypeError(f"{name} must be an integer, got {value!r}")
+    value = int(value)
+    if not lo <= value <= hi:
+        raise ValueError(f"{name} must be between {lo} and {hi}, got {value}")
+    return value
+
+
+def _float_in(name, value, lo, hi, *, lo_open=False):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if v < lo or (lo_open and v == lo) or v > hi:
+        op = ">" if lo_open else ">="
+        raise ValueError(f"{name} must be {op} {lo} and <= {hi}, got {value}")
+    return v
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Settings of every AO method (invalid values raise ``ValueError``/``TypeError``
+    naming the field).
+
+    Parameters
+    ----------
+    directions : int
+        N, the number of screen half-directions over the full circle (even; each sweep
+        orientation serves both ways along its lines, so N = 16 is the paper's
+        "K = 8 x 2").
+    b0 : int
+        Proxy bin length in pixel steps at LOD 0 (the paper's B0).
+    views : {1, 2}
+        Proxy projections per bin: 1 = highest point, 2 = two support lines tilted by
+        ``view_tilt_deg`` whose intersection is the end point S_n.
+    view_tilt_deg : float
+        Tilt of the two multi-view projections (degrees, 0 < beta < 60).
+    lod : bool
+        Use coarser proxy levels (bins of ``b0 * 2**l`` steps) farther from the receiver.
+    far_spacing : float
+        Far-field sample spacing relative to the sector width ``2 pi r / N`` at screen
+        distance ``r``: a bin of level ``l`` is sampled once its length is at most
+        ``far_spacing * 2 pi r / N``.
+    sector_scale : float
+        Sector window across lines relative to ``2 pi r / N``; 0 uses the receiver's line
+        alone (no sector averaging).
+    near_radius : float
+        Dense near-field radius in pixels; the far field starts at the first bin boundary
+        past it.
+    near_step : float
+        Step of the dense march (near field and dense method), pixels.
+    far_only : bool
+        Drop the near-field contribution (the paper's timings are for the far field).
+    falloff : str or callable or Falloff
+        A name from :data:`ssffao.falloff.FALLOFF_NAMES` or a user function of distance.
+    radius : float
+        The falloff radius R, in view-space units.
+    quadrature : int
+        Gauss-Legendre nodes per horizon interval for the falloff integral.
+    falloff_distance : {"segment", "endpoint"}
+        Distance at which a raised horizon interval evaluates the falloff: exact
+        distance along each ray to the segment between the previous and the new sample
+        (default), or the distance to the new sample (the cruder estimator of earlier
+        work, kept for comparison).
+    guard : (int, int) or None
+        Override of the G-buffer's guard band ``(gx, gy)``.
+    skip_sky, skip_unreachable, skip_converged : bool
+        Work skips of the fast path (SPEC 7): sky receivers, samples beyond the falloff's
+        support, marches that can no longer raise the horizon.
+    """
+
+    directions: int = 16
+    b0: int = 10
+    views: int = 1
+    view_tilt_deg: float = 15.0
+    lod: bool = True
+    far_spacing: float = 1.0
+    sector_scale: float = 1.0
+    near_radius: float = 16.0
+    near_step: float = 1.0
+    far_only: bool = False
+    falloff: object = "rational"
+    radius: float = 1.0
+    quadrature: int = 3
+    falloff_distance: str = "segment"
+    guard: tuple | None = None
+    skip_sky: bool = True
+    skip_unreachable: bool = True
+    skip_converged: bool = True
+    _falloff: Falloff = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        s = object.__setattr__
+        d = _int_in("directions", self.directions, 4, 1024)
+        if d % 2:
+            raise ValueError(f"directions must be even (each orientation serves both ways), "
+                             f"got {d}")
+        s(self, "directions", d)
+        s(self, "b0", _int_in("b0", self.b0, 1, 512))
+        views = _int_in("views", self.views, 1, 2)
+        s(self, "views", views)
+        s(self, "view_tilt_deg", _float_in("view_tilt_deg", self.view_tilt_deg, 0.0, 60.0,
+                                           lo_open=True))
+        if self.view_tilt_deg >= 60.0:
+            raise ValueError(f"view_tilt_deg must be below 60, got {self.view_tilt_deg}")
+        s(self, "far_spacing", _float_in("far_spacing", self.far_spacing, 0.0, 64.0,
+                                         lo_open=True))
+        s(self, "sector_scale", _float_in("sector_scale", self.sector_scale, 0.0, 64.0))
+        s(self, "near_radius", _float_in("near_radius", self.near_radius, 0.0, 1e6))
+        s(self, "near_step", _float_in("near_step", self.near_step, 0.0, 64.0, lo_open=True))
+        s(self, "radius", _float_in("radius", self.radius, 0.0, 1e300, lo_open=True))
+        s(self, "quadrature", _int_in("quadrature", self.quadrature, 1, 16))
+        if self.falloff_distance not in ("segment", "endpoint"):
+            raise ValueError("falloff_distance must be 'segment' or 'endpoint', got "
+                             f"{self.falloff_distance!r}")
+        for name in ("lod", "far_only", "skip_sky", "skip_unreachable", "skip_converged"):
+            v = getattr(self, name)
+            if not isinstance(v, bool):
+                raise TypeError(f"{name} must be True or False, got {v!r}")
+        if self.guard is not None:
+            g = tuple(self.guard)
+            if len(g) != 2:
+                raise ValueError(f"guard must be (gx, gy), got {self.guard!r}")
+            s(self, "guard", (_int_in("guard gx", g[0], 0, 1 << 20),
+                              _int_in("guard gy", g[1], 0, 1 << 20)))
+        s(self, "_falloff", make_falloff(self.falloff, self.radius))
+
+    @property
+    def falloff_fn(self) -> Falloff:
+        """The :class:`~ssffao.falloff.Falloff` for ``falloff`` and ``radius``."""
+        return self._falloff
+
+    @property
+    def orientations(self) -> int:
+        """Sweep orientations K = N / 2."""
+        return self.directions // 2
+
+    def replace(self, **changes) -> "Settings":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+        f = self.falloff
+        out["falloff"] = f if isinstance(f, str) else self.falloff_fn.name
+        if out["guard"] is not None:
+            out["guard"] = list(out["guard"])
+        return out
+
+    def digest(self, method: str = "ssffao", impl: str = "fast") -> str:
+        """A short stable hash of these settings (and method) for manifests and caches."""
+        d = self.to_dict()
+        d["method"], d["impl"] = method, impl
+        if not isinstance(self.falloff, str):
+            d["falloff_table"] = hashlib.sha1(self.falloff_fn.table.tobytes()).hexdigest()
+        return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
