@@ -26,11 +26,13 @@ from .slices import (HorizonState, directions, horizon_update, obscurance, plane
 __all__ = ["dense_march", "start_state", "dense_ao"]
 
 
-def start_state(gbuffer: GBuffer, rec: Receivers, alpha: float) -> HorizonState:
+def start_state(gbuffer: GBuffer, rec: Receivers, alpha: float, *,
+                from_receiver: bool = True) -> HorizonState:
     """The horizon state of every receiver for half-direction ``alpha``: horizon at the
-    tangent plane, no previous sample, nothing integrated."""
+    tangent plane, nothing integrated, the receiver itself as the previous sample (or no
+    previous sample, ``from_receiver=False``, for the far field alone)."""
     return HorizonState(*receiver_frame(gbuffer.camera, alpha, rec.u, rec.v, rec.depth,
-                                        rec.normal))
+                                        rec.normal), from_receiver=from_receiver)
 
 
 def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonState,

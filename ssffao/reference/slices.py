@@ -212,14 +212,19 @@ class HorizonState:
     ``theta``: current horizon (starts at the tangent angle); ``prev``, ``prev_kind``:
     the previous sample and whether it is a point, a skirt (after a gap) or none;
     ``integral``: accumulated ``integral F (n.w) sin(theta) dtheta``.
+
+    A march that starts at the receiver (dense, near field) starts with ``P`` itself as
+    the previous sample: the sheet is continuous from ``P``, so rays below the first
+    sample's horizon hit it at once (``D = 0``). The far field alone starts with no
+    previous sample and uses ``D = |S - P|`` for its first raise.
     """
 
-    def __init__(self, p, vv, t, c, s):
+    def __init__(self, p, vv, t, c, s, *, from_receiver: bool = True):
         self.p, self.v, self.t, self.c, self.s = p, vv, t, c, s
         self.theta = tangent_angle(c, s)
         shape = self.theta.shape
-        self.prev = np.zeros(shape + (2,))
-        self.prev_kind = np.full(shape, PREV_NONE, np.int8)
+        self.prev = p.copy() if from_receiver else np.zeros(shape + (2,))
+        self.prev_kind = np.full(shape, PREV_POINT if from_receiver else PREV_NONE, np.int8)
         self.integral = np.zeros(shape)
 
     def copy(self):

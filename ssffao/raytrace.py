@@ -1,0 +1,279 @@
+"""Ray-traced references (SPEC 5.1 and 5.2).
+
+Both estimate, for each receiver ``p`` with normal ``n``,
+
+    A(p, n) = (1/pi) integral_hemisphere F(D(p, w)) (n . w) dw = E[F(D)]
+
+with cosine-weighted directions ``w`` (so the estimate is the mean of ``F`` over the
+rays). Directions are stratified per receiver (a jittered ``m x m`` grid when the ray
+count is a square, otherwise a 2-D Latin hypercube) and mapped to the disk with the
+concentric map, then lifted to the hemisphere (Malley's method). Each receiver draws
+from its own seeded stream, so results do not depend on chunking or process count.
+
+* :func:`screen_space_reference` traces the screen-space geometry of the depth buffer
+  (the sheet and its skirts, :func:`ssffao.geometry.sheet_mesh`) -- the paper's reference.
+* :func:`object_space_reference` traces the original mesh.
+
+Ray origins sit a tiny distance (``1e-4`` relative) toward the camera along each
+receiver's own view ray: the segment to the camera is free by construction, whereas an
+offset along the normal can end up behind the sheet at creases (SPEC 11).
+
+Embree (through embreex) traces serially and holds the interpreter lock, so the work is
+spread over worker processes (``processes``, default: the CPU count) in chunks of about
+``rays_per_call`` rays.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+import multiprocessing as mp
+
+import numpy as np
+
+from .falloff import Falloff
+from .gbuffer import GBuffer
+from .geometry import sheet_mesh
+
+__all__ = ["screen_space_reference", "object_space_reference", "cosine_directions",
+           "trace_ao", "TraceStats", "ORIGIN_OFFSET"]
+
+ORIGIN_OFFSET = 1e-4
+_MISS = 1e36
+
+
+@dataclass
+class TraceStats:
+    rays: int = 0
+    seconds: float = 0.0
+    processes: int = 1
+
+    @property
+    def rays_per_second(self):
+        return self.rays / self.seconds if self.seconds > 0 else float("nan")
+
+
+def _strata(n_rays: int, rng, count: int):
+    """``(count, n_rays, 2)`` stratified points in the unit square."""
+    m = int(round(math.sqrt(n_rays)))
+    if m * m == n_rays:
+        i = np.arange(n_rays)
+        base = np.stack([i % m, i // m], axis=-1).astype(np.float64)
+        return (base[None] + rng.random((count, n_rays, 2))) / m
+    # Latin hypercube: one point per row and per column stratum
+    perm = np.argsort(rng.random((count, n_rays, 2)), axis=1)
+    return (perm + rng.random((count, n_rays, 2))) / n_rays
+
+
+def _concentric(xy):
+    """Shirley-Chiu concentric map of the unit square onto the unit disk."""
+    a = 2 * xy[..., 0] - 1
+    b = 2 * xy[..., 1] - 1
+    r = np.where(np.abs(a) > np.abs(b), a, b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.where(np.abs(a) > np.abs(b), (np.pi / 4) * (b / a),
+                       np.pi / 2 - (np.pi / 4) * (a / b))
+    phi = np.where((a == 0) & (b == 0), 0.0, phi)
+    return r * np.cos(phi), r * np.sin(phi)
+
+
+def _basis(n):
+    """Orthonormal tangents of unit normals ``n`` (Duff et al. 2017)."""
+    sign = np.where(n[..., 2] >= 0, 1.0, -1.0)
+    a = -1.0 / (sign + n[..., 2])
+    b = n[..., 0] * n[..., 1] * a
+    t1 = np.stack([1 + sign * n[..., 0] ** 2 * a, sign * b, -sign * n[..., 0]], axis=-1)
+    t2 = np.stack([b, sign + n[..., 1] ** 2 * a, -n[..., 1]], axis=-1)
+    return t1, t2
+
+
+def cosine_directions(normals, n_rays: int, rng) -> np.ndarray:
+    """Stratified cosine-weighted unit directions around ``normals`` ``(m, 3)``:
+    an array ``(m, n_rays, 3)``."""
+    normals = np.asarray(normals, np.float64)
+    xy = _strata(n_rays, rng, len(normals))
+    x, y = _concentric(xy)
+    z = np.sqrt(np.maximum(0.0, 1 - x * x - y * y))
+    t1, t2 = _basis(normals)
+    return (x[..., None] * t1[:, None] + y[..., None] * t2[:, None]
+            + z[..., None] * normals[:, None])
+
+
+# -- the tracing worker ------------------------------------------------------------
+
+_SCENE = None
+
+
+def _init_worker(vertices, faces):
+    global _SCENE
+    from embreex import rtcore_scene as rtcs
+    from embreex.mesh_construction import TriangleMesh
+    _SCENE = rtcs.EmbreeScene()
+    TriangleMesh(_SCENE, np.ascontiguousarray(vertices, np.float32),
+                 np.ascontiguousarray(faces, np.int32))
+
+
+def _trace_chunk(args):
+    """Hit distances (float32, ``inf`` for misses) of one chunk's rays, ``(m, rays)``.
+    The falloff is applied by the caller, so any Python falloff works with processes."""
+    origins, normals, n_rays, seed, chunk_id = args
+    rng = np.random.default_rng([seed, chunk_id])
+    dirs = cosine_directions(normals, n_rays, rng).reshape(-1, 3)
+    orig = np.repeat(origins, n_rays, axis=0)
+    dist = _SCENE.run(orig.astype(np.float32), dirs.astype(np.float32), query="DISTANCE")
+    dist = np.where(dist >= _MISS, np.float32(np.inf), dist)
+    return chunk_id, dist.reshape(len(origins), n_rays)
+
+
+def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int = 256,
+             seed: int = 0, processes: int | None = None, rays_per_call: int = 1 << 21,
+             progress: bool = False, desc: str = "tracing"):
+    """Obscurance ``A`` at ``origins`` ``(m, 3)`` with unit ``normals`` ``(m, 3)`` against a
+    triangle mesh, by ``rays`` cosine-weighted rays each. Returns ``(A (m,), TraceStats)``.
+    """
+    origins = np.asarray(origins, np.float64)
+    normals = np.asarray(normals, np.float64)
+    if origins.ndim != 2 or origins.shape[1] != 3 or normals.shape != origins.shape:
+        raise ValueError(f"origins and normals must both be (m, 3), got {origins.shape} and "
+                         f"{normals.shape}")
+    if isinstance(rays, bool) or int(rays) != rays or rays < 1:
+        raise ValueError(f"rays per receiver must be a positive integer, got {rays!r}")
+    rays = int(rays)
+    if not (np.all(np.isfinite(origins)) and np.all(np.isfinite(normals))):
+        raise ValueError("origins and normals must be finite")
+    m = len(origins)
+    out = np.zeros(m)
+    stats = TraceStats(rays=m * rays)
+    if m == 0:
+        return out, stats
+    per_chunk = max(1, rays_per_call // rays)
+    chunks = [(origins[i:i + per_chunk], normals[i:i + per_chunk], rays, seed, ci)
+              for ci, i in enumerate(range(0, m, per_chunk))]
+    if processes is None:
+        processes = os.cpu_count() or 1
+    processes = max(1, min(int(processes), len(chunks)))
+    stats.processes = processes
+    bar = _progress(len(chunks), desc) if progress else None
+    t0 = time.perf_counter()
+    starts = [ci * per_chunk for ci in range(len(chunks))]
+    if processes == 1:
+        _init_worker(vertices, faces)
+        for ci, dist in map(_trace_chunk, chunks):
+            out[starts[ci]:starts[ci] + len(dist)] = falloff(dist).mean(axis=1)
+            if bar:
+                bar.update(1)
+    else:
+        ctx = mp.get_context("spawn")
+        with ProcessPoolExecutor(processes, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(np.asarray(vertices, np.float32),
+                                           np.asarray(faces, np.int32))) as ex:
+            for ci, dist in ex.map(_trace_chunk, chunks):
+                out[starts[ci]:starts[ci] + len(dist)] = falloff(dist).mean(axis=1)
+                if bar:
+                    bar.update(1)
+    stats.seconds = time.perf_counter() - t0
+    if bar:
+        bar.close()
+    return out, stats
+
+
+def _progress(total, desc):
+    from tqdm.auto import tqdm
+    return tqdm(total=total, desc=desc, unit="chunk", leave=False)
+
+
+def _select(gbuffer: GBuffer, pixels):
+    """Receiver pixel indices: all inner non-sky pixels, or the given ``(rows, cols)``
+    of the inner image."""
+    rs, cs = gbuffer.inner
+    if pixels is None:
+        mask = np.zeros(gbuffer.shape, bool)
+        mask[rs, cs] = True
+        mask &= np.isfinite(gbuffer.depth)
+        return np.nonzero(mask)
+    rows, cols = (np.asarray(a, np.int64) for a in pixels)
+    ih, iw = gbuffer.inner_shape
+    if rows.shape != cols.shape or np.any((rows < 0) | (rows >= ih) | (cols < 0) | (cols >= iw)):
+        raise ValueError("receiver pixels must be (rows, cols) of equal length inside the "
+                         f"inner image {ih} x {iw}")
+    rows, cols = rows + gbuffer.gy, cols + gbuffer.gx
+    if not np.all(np.isfinite(gbuffer.depth[rows, cols])):
+        raise ValueError("receiver pixels must not be sky")
+    return rows, cols
+
+
+def _origins(gbuffer: GBuffer, rows, cols):
+    p = gbuffer.positions()[rows, cols]
+    if gbuffer.camera.is_perspective:
+        return p * (1 - ORIGIN_OFFSET)
+    c = gbuffer.camera
+    shift = ORIGIN_OFFSET * (np.abs(p[:, 2]) + max(c.sx, c.sy))
+    return p + np.stack([0 * shift, 0 * shift, shift], axis=-1)
+
+
+def _finish(gbuffer, rows, cols, a, pixels):
+    if pixels is not None:
+        return a
+    out = np.zeros(gbuffer.inner_shape)
+    out[rows - gbuffer.gy, cols - gbuffer.gx] = a
+    return out
+
+
+def screen_space_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 256,
+                           seed: int = 0, pixels=None, processes: int | None = None,
+                           progress: bool = False, return_stats: bool = False):
+    """Obscurance ``A`` by ray tracing the depth buffer's own geometry (SPEC 5.1).
+
+    Parameters
+    ----------
+    gbuffer : GBuffer
+    falloff : Falloff
+    rays : int
+        Rays per receiver.
+    seed : int
+    pixels : (rows, cols), optional
+        Inner-image pixels to evaluate (default: every inner non-sky pixel).
+    processes : int, optional
+        Worker processes (default: CPU count).
+
+    Returns
+    -------
+    ndarray
+        ``(H', W')`` obscurance of the inner image (sky: 0), or ``(m,)`` at ``pixels``;
+        with ``return_stats``, also a :class:`TraceStats`.
+    """
+    rows, cols = _select(gbuffer, pixels)
+    verts, faces, _ = sheet_mesh(gbuffer.depth, gbuffer.camera)
+    normals = gbuffer.view_normals()[rows, cols]
+    a, stats = trace_ao(verts, faces, _origins(gbuffer, rows, cols), normals, falloff,
+                        rays=rays, seed=seed, processes=processes, progress=progress,
+                        desc="screen-space reference")
+    out = _finish(gbuffer, rows, cols, a, pixels)
+    return (out, stats) if return_stats else out
+
+
+def object_space_reference(gbuffer: GBuffer, mesh_view, falloff: Falloff, *, rays: int = 256,
+                           seed: int = 0, pixels=None, processes: int | None = None,
+                           progress: bool = False, return_stats: bool = False):
+    """Obscurance ``A`` by ray tracing the original mesh (SPEC 5.2).
+
+    ``mesh_view`` is ``(vertices (V, 3), faces (F, 3))`` in the G-buffer's view space
+    (:func:`ssffao.scenes.render.mesh_to_view` gives it). Receivers and normals come from
+    the G-buffer (rendered from that mesh). Same parameters and return as
+    :func:`screen_space_reference`.
+    """
+    verts, faces = mesh_view
+    verts = np.asarray(verts, np.float64)
+    faces = np.asarray(faces, np.int64)
+    if verts.ndim != 2 or verts.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+        raise ValueError("mesh_view must be (vertices (V, 3), faces (F, 3))")
+    rows, cols = _select(gbuffer, pixels)
+    normals = gbuffer.view_normals()[rows, cols]
+    a, stats = trace_ao(verts, faces, _origins(gbuffer, rows, cols), normals, falloff,
+                        rays=rays, seed=seed, processes=processes, progress=progress,
+                        desc="object-space reference")
+    out = _finish(gbuffer, rows, cols, a, pixels)
+    return (out, stats) if return_stats else out
