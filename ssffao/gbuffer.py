@@ -5,7 +5,9 @@ The ``.npz`` interchange format (SPEC 9) holds
 * ``depth``: ``(H, W)`` float32 or float64, linear, ``inf`` for sky, guard band included;
 * ``normals`` (optional): ``(H, W, 3)`` view-space unit normals facing the camera;
 * ``fx, fy, cx, cy`` (perspective) or ``sx, sy, cx, cy`` (orthographic): float scalars;
-* ``gx, gy``: int scalars, guard band per side (columns, rows).
+* ``gx, gy``: int scalars, guard band per side (columns, rows);
+* optional extras written by ``ssffao render``: ``view_matrix`` (4 x 4 world-to-view, needed
+  by the object-space reference) and ``radius`` (the scene's suggested AO radius).
 
 Every command reads this format; :func:`load_gbuffer` validates it and names the problem
 when a file is malformed.
@@ -80,6 +82,10 @@ class GBuffer:
         ``(H - 2 gy) x (W - 2 gx)`` pixels.
     normals : ndarray of shape (H, W, 3), optional
         View-space unit normals; reconstructed from depth when absent.
+    view_matrix : ndarray of shape (4, 4), optional
+        World-to-view transform of the camera (for the object-space reference).
+    radius : float, optional
+        A suggested AO radius for this scene (used when a command gets none).
     """
 
     depth: np.ndarray
@@ -87,6 +93,8 @@ class GBuffer:
     gx: int = 0
     gy: int = 0
     normals: np.ndarray | None = None
+    view_matrix: np.ndarray | None = None
+    radius: float | None = None
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
@@ -111,6 +119,16 @@ class GBuffer:
         if self.normals is not None:
             n = _validate_normals(self.normals, d.shape)
             object.__setattr__(self, "normals", n)
+        if self.view_matrix is not None:
+            m = np.asarray(self.view_matrix, np.float64)
+            if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+                raise ValueError(f"view_matrix must be a finite 4 x 4 matrix, got shape {m.shape}")
+            object.__setattr__(self, "view_matrix", m)
+        if self.radius is not None:
+            r = float(self.radius)
+            if not (np.isfinite(r) and r > 0):
+                raise ValueError(f"radius must be positive and finite, got {self.radius}")
+            object.__setattr__(self, "radius", r)
 
     # -- geometry ---------------------------------------------------------------------
     @property
@@ -161,13 +179,18 @@ class GBuffer:
         """The inner image as a G-buffer without guard band."""
         rs, cs = self.inner
         n = None if self.normals is None else self.normals[rs, cs]
-        return GBuffer(self.depth[rs, cs], self.camera.with_offset(self.gx, self.gy), 0, 0, n)
+        return GBuffer(self.depth[rs, cs], self.camera.with_offset(self.gx, self.gy), 0, 0, n,
+                       self.view_matrix, self.radius)
 
     def to_npz_dict(self) -> dict:
         out = {"depth": self.depth, "gx": np.int64(self.gx), "gy": np.int64(self.gy)}
         out.update({k: np.float64(v) for k, v in self.camera.to_dict().items()})
         if self.normals is not None:
             out["normals"] = self.normals
+        if self.view_matrix is not None:
+            out["view_matrix"] = self.view_matrix
+        if self.radius is not None:
+            out["radius"] = np.float64(self.radius)
         return out
 
 
@@ -211,7 +234,9 @@ def gbuffer_from_dict(data) -> GBuffer:
     gx = int(_scalar(data["gx"], "gx")) if "gx" in data else 0
     gy = int(_scalar(data["gy"], "gy")) if "gy" in data else 0
     normals = data["normals"] if "normals" in data else None
-    return GBuffer(np.asarray(data["depth"]), camera, gx, gy, normals)
+    view = np.asarray(data["view_matrix"]) if "view_matrix" in data else None
+    radius = _scalar(data["radius"], "radius") if "radius" in data else None
+    return GBuffer(np.asarray(data["depth"]), camera, gx, gy, normals, view, radius)
 
 
 def _scalar(value, name):

@@ -16,7 +16,14 @@ from its own seeded stream, so results do not depend on chunking or process coun
 
 Ray origins sit a tiny distance (``1e-4`` relative) toward the camera along each
 receiver's own view ray: the segment to the camera is free by construction, whereas an
-offset along the normal can end up behind the sheet at creases (SPEC 11).
+offset along the normal can end up behind the sheet at creases (SPEC 11). Against the
+sheet, a bridging triangle at a depth discontinuity can be nearly edge-on and pass within
+``1e-5`` of such an origin, closer than single-precision Embree resolves; so each ray is
+also tested at a short distance ``delta`` (a twentieth of a pixel's footprint, at least
+three origin offsets): a ray already behind the sheet there entered the solid and counts
+as a hit at ``delta / 2``, and a hit closer than ``delta`` that this test does not confirm
+(the origin lies in the plane of a skirt through its own view ray) is traced again from
+``delta`` on.
 
 Embree (through embreex) traces serially and holds the interpreter lock, so the work is
 spread over worker processes (``processes``, default: the CPU count) in chunks of about
@@ -42,6 +49,7 @@ __all__ = ["screen_space_reference", "object_space_reference", "cosine_direction
            "trace_ao", "TraceStats", "ORIGIN_OFFSET"]
 
 ORIGIN_OFFSET = 1e-4
+INSIDE_PROBE = 0.05  # inside test at this fraction of a pixel's footprint along each ray
 _MISS = 1e36
 
 
@@ -105,34 +113,66 @@ def cosine_directions(normals, n_rays: int, rng) -> np.ndarray:
 # -- the tracing worker ------------------------------------------------------------
 
 _SCENE = None
+_SHEET = None
 
 
-def _init_worker(vertices, faces):
-    global _SCENE
+def _init_worker(vertices, faces, sheet=None):
+    global _SCENE, _SHEET
     from embreex import rtcore_scene as rtcs
     from embreex.mesh_construction import TriangleMesh
     _SCENE = rtcs.EmbreeScene()
     TriangleMesh(_SCENE, np.ascontiguousarray(vertices, np.float32),
                  np.ascontiguousarray(faces, np.int32))
+    _SHEET = sheet
+
+
+def _inside_sheet(points, depth, camera):
+    """True where view-space ``points`` lie behind the sheet (inside the solid)."""
+    from .geometry import sample_sheet
+    u, v, d = camera.project(points)
+    return d > sample_sheet(depth, camera, u, v)
 
 
 def _trace_chunk(args):
     """Hit distances (float32, ``inf`` for misses) of one chunk's rays, ``(m, rays)``.
-    The falloff is applied by the caller, so any Python falloff works with processes."""
-    origins, normals, n_rays, seed, chunk_id = args
+    The falloff is applied by the caller, so any Python falloff works with processes.
+
+    Against the sheet, a ray whose point at ``t = delta`` already lies behind the sheet
+    entered the solid within ``delta``: its distance is set to ``delta / 2``. Embree's
+    single-precision test loses such hits where a bridging triangle is nearly edge-on
+    and passes within ~1e-5 of the origin (the receiver's own view ray almost lies in
+    it)."""
+    origins, normals, deltas, n_rays, seed, chunk_id = args
     rng = np.random.default_rng([seed, chunk_id])
     dirs = cosine_directions(normals, n_rays, rng).reshape(-1, 3)
     orig = np.repeat(origins, n_rays, axis=0)
     dist = _SCENE.run(orig.astype(np.float32), dirs.astype(np.float32), query="DISTANCE")
     dist = np.where(dist >= _MISS, np.float32(np.inf), dist)
+    if _SHEET is not None:
+        delta = np.repeat(deltas, n_rays)
+        probe = orig + delta[:, None] * dirs
+        inside = _inside_sheet(probe, *_SHEET)
+        # a hit closer than delta that the inside test does not confirm is a precision
+        # artefact (the origin lies in the plane of a skirt or bridging triangle through
+        # its own view ray): trace again from the probe point
+        again = ~inside & (dist < delta)
+        if again.any():
+            d2 = _SCENE.run(probe[again].astype(np.float32), dirs[again].astype(np.float32),
+                            query="DISTANCE")
+            d2 = np.where(d2 >= _MISS, np.inf, d2 + delta[again])
+            dist[again] = d2.astype(np.float32)
+        dist = np.where(inside & (dist > delta), (delta / 2).astype(np.float32), dist)
     return chunk_id, dist.reshape(len(origins), n_rays)
 
 
 def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int = 256,
              seed: int = 0, processes: int | None = None, rays_per_call: int = 1 << 21,
-             progress: bool = False, desc: str = "tracing"):
+             progress: bool = False, desc: str = "tracing", sheet=None, deltas=None):
     """Obscurance ``A`` at ``origins`` ``(m, 3)`` with unit ``normals`` ``(m, 3)`` against a
     triangle mesh, by ``rays`` cosine-weighted rays each. Returns ``(A (m,), TraceStats)``.
+
+    ``sheet = (depth, camera)`` and ``deltas (m,)`` enable the inside test of the
+    screen-space reference (see :func:`_trace_chunk`).
     """
     origins = np.asarray(origins, np.float64)
     normals = np.asarray(normals, np.float64)
@@ -150,7 +190,10 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
     if m == 0:
         return out, stats
     per_chunk = max(1, rays_per_call // rays)
-    chunks = [(origins[i:i + per_chunk], normals[i:i + per_chunk], rays, seed, ci)
+    if deltas is None:
+        deltas = np.zeros(m)
+    chunks = [(origins[i:i + per_chunk], normals[i:i + per_chunk], deltas[i:i + per_chunk],
+               rays, seed, ci)
               for ci, i in enumerate(range(0, m, per_chunk))]
     if processes is None:
         processes = os.cpu_count() or 1
@@ -160,7 +203,7 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
     t0 = time.perf_counter()
     starts = [ci * per_chunk for ci in range(len(chunks))]
     if processes == 1:
-        _init_worker(vertices, faces)
+        _init_worker(vertices, faces, sheet)
         for ci, dist in map(_trace_chunk, chunks):
             out[starts[ci]:starts[ci] + len(dist)] = falloff(dist).mean(axis=1)
             if bar:
@@ -169,7 +212,7 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(processes, mp_context=ctx, initializer=_init_worker,
                                  initargs=(np.asarray(vertices, np.float32),
-                                           np.asarray(faces, np.int32))) as ex:
+                                           np.asarray(faces, np.int32), sheet)) as ex:
             for ci, dist in ex.map(_trace_chunk, chunks):
                 out[starts[ci]:starts[ci] + len(dist)] = falloff(dist).mean(axis=1)
                 if bar:
@@ -214,6 +257,20 @@ def _origins(gbuffer: GBuffer, rows, cols):
     return p + np.stack([0 * shift, 0 * shift, shift], axis=-1)
 
 
+def _probe_distance(gbuffer: GBuffer, rows, cols):
+    """Distance of the inside test along each ray: a twentieth of a pixel's footprint,
+    and at least three times the origin offset."""
+    c = gbuffer.camera
+    d = gbuffer.depth[rows, cols].astype(np.float64)
+    if c.is_perspective:
+        footprint = d / max(c.fx, c.fy)
+        offset = ORIGIN_OFFSET * np.linalg.norm(gbuffer.positions()[rows, cols], axis=-1)
+    else:
+        footprint = np.full(len(rows), min(c.sx, c.sy))
+        offset = ORIGIN_OFFSET * (d + max(c.sx, c.sy))
+    return np.maximum(INSIDE_PROBE * footprint, 3 * offset)
+
+
 def _finish(gbuffer, rows, cols, a, pixels):
     if pixels is not None:
         return a
@@ -250,7 +307,8 @@ def screen_space_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 25
     normals = gbuffer.view_normals()[rows, cols]
     a, stats = trace_ao(verts, faces, _origins(gbuffer, rows, cols), normals, falloff,
                         rays=rays, seed=seed, processes=processes, progress=progress,
-                        desc="screen-space reference")
+                        desc="screen-space reference", sheet=(gbuffer.depth, gbuffer.camera),
+                        deltas=_probe_distance(gbuffer, rows, cols))
     out = _finish(gbuffer, rows, cols, a, pixels)
     return (out, stats) if return_stats else out
 

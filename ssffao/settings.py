@@ -72,7 +72,12 @@ class Settings:
         Dense near-field radius in pixels; the far field starts at the first bin boundary
         past it.
     near_step : float
-        Step of the dense march (near field and dense method), pixels.
+        Step of the dense march (near field and dense method) beyond ``near_radius``,
+        pixels.
+    near_exact : bool
+        Within ``near_radius``, sample the dense march exactly where the receiver's screen
+        line crosses the sheet's triangle edges (the sheet is traced exactly); otherwise
+        step uniformly by ``near_step`` there too.
     far_only : bool
         Drop the near-field contribution (the paper's timings are for the far field).
     falloff : str or callable or Falloff
@@ -83,9 +88,9 @@ class Settings:
         Gauss-Legendre nodes per horizon interval for the falloff integral.
     falloff_distance : {"segment", "endpoint"}
         Distance at which a raised horizon interval evaluates the falloff: exact
-        distance along each ray to the segment between the previous and the new sample
-        (default), or the distance to the new sample (the cruder estimator of earlier
-        work, kept for comparison).
+        distance along each ray to the segment between the previous and the new sample,
+        clipped to the new sample's footprint (default), or the distance to the new sample
+        (the cruder estimator of earlier work, kept for comparison).
     guard : (int, int) or None
         Override of the G-buffer's guard band ``(gx, gy)``.
     skip_sky, skip_unreachable, skip_converged : bool
@@ -102,6 +107,7 @@ class Settings:
     sector_scale: float = 1.0
     near_radius: float = 16.0
     near_step: float = 1.0
+    near_exact: bool = True
     far_only: bool = False
     falloff: object = "rational"
     radius: float = 1.0
@@ -137,7 +143,7 @@ class Settings:
         if self.falloff_distance not in ("segment", "endpoint"):
             raise ValueError("falloff_distance must be 'segment' or 'endpoint', got "
                              f"{self.falloff_distance!r}")
-        for name in ("lod", "far_only", "skip_sky", "skip_unreachable", "skip_converged"):
+        for name in ("lod", "far_only", "near_exact", "skip_sky", "skip_unreachable", "skip_converged"):
             v = getattr(self, name)
             if not isinstance(v, bool):
                 raise TypeError(f"{name} must be True or False, got {v!r}")

@@ -55,6 +55,9 @@ the view ray behind ``S``. The interval adds
     (G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) / sum_i w_i g_i
 
 (Gauss-Legendre nodes ``theta_i``, ``g = dG/dtheta``): exact for constant ``F``.
+A far-field sample stands for a footprint (a bin or texel) of the receiver's line; rays
+of the raised interval cleared every earlier footprint, so ``Q`` is first moved along
+``QS`` to the view ray of the footprint's near edge.
 ``falloff_distance="endpoint"`` uses ``F(|S - P|)`` instead (the cruder estimator).
 """
 
@@ -239,8 +242,22 @@ def _gauss(nodes):
     return (x + 1) / 2, wts / 2
 
 
+def _clip_to_footprint(q0, s, edge, kind, perspective):
+    """Move ``q0`` along the segment ``q0 -> s`` to where it meets the view ray ``edge``."""
+    e = s - q0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if perspective:
+            lam = -_cross(q0, edge) / _cross(e, edge)
+        else:
+            lam = (edge[:, 0] - q0[:, 0]) / e[:, 0]
+    clip = (kind == PREV_POINT) & np.isfinite(lam) & (lam > 0) & (lam < 1)
+    out = q0.copy()
+    out[clip] = q0[clip] + lam[clip, None] * e[clip]
+    return out
+
+
 def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspective=True,
-                   nodes: int = 3, mode: str = "segment", active=None):
+                   nodes: int = 3, mode: str = "segment", active=None, near_edge=None):
     """Update ``state`` with one sample per receiver.
 
     Parameters
@@ -261,6 +278,12 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         Falloff distance: exact distance to the segment, or ``|S - P|``.
     active : ndarray of bool (…), optional
         Receivers to update (others untouched).
+    near_edge : ndarray (…, 2), optional
+        For a sparse sample standing for a footprint (a proxy bin, a MIP texel): the
+        direction (perspective) or position (orthographic, ``a``) of the view ray through
+        the footprint's near edge. The segment from the previous sample is clipped to start
+        on that ray: rays of the raised interval cleared every earlier footprint, so they
+        cannot hit the part of the segment over them.
     """
     if active is None:
         active = np.ones(state.theta.shape, bool)
@@ -282,7 +305,9 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         elif mode == "segment":
             xs, ws = _gauss(nodes)
             kind = state.prev_kind[idx]
-            q0 = state.prev[idx]
+            q0 = state.prev[idx].copy()
+            if near_edge is not None:
+                q0 = _clip_to_footprint(q0, sp, near_edge[idx], kind, camera_perspective)
             if camera_perspective:
                 down = sp / np.linalg.norm(sp, axis=-1, keepdims=True)
             else:

@@ -15,7 +15,7 @@ import numpy as np
 from ..camera import OrthographicCamera, PerspectiveCamera, look_at
 from ..gbuffer import GBuffer
 
-__all__ = ["mesh_arrays", "mesh_to_view", "render_gbuffer", "guard_from_fraction"]
+__all__ = ["mesh_arrays", "mesh_to_view", "render_gbuffer", "render_scene", "guard_from_fraction"]
 
 
 def mesh_arrays(mesh):
@@ -55,9 +55,15 @@ def guard_from_fraction(width: int, height: int, fraction: float):
     return int(round(width * fraction)), int(round(height * fraction))
 
 
+def render_scene(scene, *, size=(320, 180), guard=0.1) -> GBuffer:
+    """Render a :class:`~ssffao.scenes.spec.SceneSpec` from its own camera."""
+    return render_gbuffer(scene.mesh, scene.eye, scene.target, vfov_deg=scene.vfov_deg,
+                          size=size, guard=guard, up=scene.up, radius=scene.radius)
+
+
 def render_gbuffer(mesh, eye, target, *, vfov_deg: float = 60.0, size=(320, 180),
                    guard=0.1, up=(0.0, 1.0, 0.0), orthographic_height: float | None = None,
-                   return_view: bool = False):
+                   radius: float | None = None, return_view: bool = False):
     """Render a G-buffer of ``mesh`` seen from ``eye`` toward ``target``.
 
     Parameters
@@ -73,8 +79,10 @@ def render_gbuffer(mesh, eye, target, *, vfov_deg: float = 60.0, size=(320, 180)
         Guard band: a fraction of the inner size per side, or ``(gx, gy)`` pixels.
     orthographic_height : float, optional
         Render orthographically, the inner image spanning this many units vertically.
+    radius : float, optional
+        Suggested AO radius stored with the G-buffer.
     return_view : bool
-        Also return the world-to-view matrix.
+        Also return the world-to-view matrix (it is stored in the G-buffer too).
 
     Returns
     -------
@@ -137,5 +145,5 @@ def render_gbuffer(mesh, eye, target, *, vfov_deg: float = 60.0, size=(320, 180)
     bad = hit & ~(length[..., 0] > 0)
     n[bad] = view_dirs[bad]
     n[~hit] = 0.0
-    gb = GBuffer(depth, camera, gx, gy, n)
+    gb = GBuffer(depth, camera, gx, gy, n, view, radius)
     return (gb, view) if return_view else gb

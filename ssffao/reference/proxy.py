@@ -1,0 +1,288 @@
+"""Stage 4: proxy generation -- per-bin maxima along parallel sweep lines, running sums
+across lines, multi-view end points, LOD levels.
+
+Sweep grid
+----------
+For orientation ``alpha`` (``e = (cos a, sin a)``, ``e_perp = (-sin a, cos a)``) the screen
+point of line ``l`` and step ``m`` is
+
+    X(l, m) = (m + 1/2) e + (l + 1/2) e_perp          (pixels)
+
+Lines are one pixel apart and cover the whole guard-banded buffer; for ``alpha = 0`` they
+run through the pixel centres of each row. Every line uses the same step numbering, so
+bin ``k`` of level ``l`` (steps ``m`` in ``[k B_l, (k+1) B_l)``, ``B_l = B0 2^l``) lies at
+the same distance along ``e`` on every line: bins line up across lines and across levels
+(a level-``l`` bin is exactly two level-``l-1`` bins).
+
+Per-bin values
+--------------
+The sheet is sampled at every step (:func:`ssffao.geometry.sample_sheet`) and carried into
+the line's plane, ``(a, b)`` (:func:`~ssffao.reference.slices.plane_coords`). Within one
+line "highest" is "smallest ``b``" (= smallest depth), exactly.
+
+* **One view**: the bin stores the highest sample's *position* ``(a, b)`` -- not just its
+  height placed on the bin centre's ray, which would sit in front of tilted surfaces.
+* **Two views**: the bin stores the support values of the two projections tilted by
+  ``+-beta`` from the up direction ``-b``,
+
+      m_+- = max_samples ( +-a sin(beta) - b cos(beta) ),
+
+  and the end point ``S`` is where the two support lines meet:
+
+      S_a = (m_+ - m_-) / (2 sin beta),   S_b = -(m_+ + m_-) / (2 cos beta).
+
+  Both support lines lie on or above every sample of the bin, so ``S`` is at least as high
+  as the highest sample.
+* **LOD**: a level-``l+1`` bin takes the higher of its two children (one view) or the
+  larger support values (two views).
+
+Running sums
+------------
+``Sigma[i, k] = sum_{i' < i} S[i', k]`` over lines (float64; a bin without data adds 0)
+and ``C[i, k]`` counts the lines with data. The sector average over lines ``[i0, i1)`` is
+``(Sigma[i1] - Sigma[i0]) / (i1 - i0)`` in O(1). The window is centred on the receiver's
+line and shrinks (binary search on its half-width) until every line in it has data, so
+an occluder next to sky or the buffer's edge is not smeared over the whole sector.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..geometry import sample_sheet
+from ..gbuffer import GBuffer
+from ..settings import Settings
+from .slices import plane_coords
+
+__all__ = ["SweepGrid", "ProxyLevel", "Proxy", "sweep_grid", "line_samples", "proxy_bins",
+           "proxy_lod", "running_sums", "sector_average", "build_proxy", "n_levels"]
+
+
+@dataclass(frozen=True)
+class SweepGrid:
+    """Sweep lines of one orientation: lines ``line0 .. line0 + n_lines - 1``, steps
+    ``m0 .. m0 + n_steps - 1``."""
+
+    alpha: float
+    line0: int
+    n_lines: int
+    m0: int
+    n_steps: int
+
+    @property
+    def e(self):
+        return np.array([math.cos(self.alpha), math.sin(self.alpha)])
+
+    @property
+    def e_perp(self):
+        return np.array([-math.sin(self.alpha), math.cos(self.alpha)])
+
+    def screen(self, line, m):
+        """Screen points ``(u, v)`` of lines ``line`` and steps ``m`` (broadcast)."""
+        s = np.asarray(m, float) + 0.5
+        i = np.asarray(line, float) + 0.5
+        e, p = self.e, self.e_perp
+        return s * e[0] + i * p[0], s * e[1] + i * p[1]
+
+    def coords(self, u, v):
+        """Along / across coordinates ``(s, i)`` of screen points: ``X = s e + i e_perp``."""
+        e, p = self.e, self.e_perp
+        return u * e[0] + v * e[1], u * p[0] + v * p[1]
+
+
+def sweep_grid(shape, alpha: float) -> SweepGrid:
+    """Sweep lines of orientation ``alpha`` covering an ``(H, W)`` buffer."""
+    h, w = shape
+    g = SweepGrid(alpha, 0, 0, 0, 0)
+    corners_u = np.array([0.0, w, 0.0, w])
+    corners_v = np.array([0.0, 0.0, h, h])
+    s, i = g.coords(corners_u, corners_v)
+    eps = 1e-9  # keep axis-aligned grids exactly on the pixel centres
+    line0 = int(math.floor(i.min() + eps))
+    line1 = int(math.floor(i.max() - eps))
+    m0 = int(math.floor(s.min() + eps))
+    m1 = int(math.floor(s.max() - eps))
+    return SweepGrid(alpha, line0, line1 - line0 + 1, m0, m1 - m0 + 1)
+
+
+def n_levels(shape, b0: int) -> int:
+    """Number of LOD levels: up to the first whose bins are as long as the longest line."""
+    h, w = shape
+    longest = math.hypot(h, w) + 2
+    return max(1, int(math.ceil(math.log2(max(longest / b0, 1.0)))) + 1)
+
+
+def line_samples(gbuffer: GBuffer, grid: SweepGrid):
+    """Sheet samples of every step of every line, in each line's plane.
+
+    Returns ``a, b`` of shape ``(n_lines, n_steps)`` and ``valid`` (False for sky and
+    off-buffer steps).
+    """
+    lines = grid.line0 + np.arange(grid.n_lines)[:, None]
+    steps = grid.m0 + np.arange(grid.n_steps)[None, :]
+    u, v = grid.screen(lines, steps)
+    d = sample_sheet(gbuffer.depth, gbuffer.camera, u, v)
+    valid = np.isfinite(d)
+    a, b = plane_coords(gbuffer.camera, grid.alpha, u, v, np.where(valid, d, 1.0))
+    return a, b, valid
+
+
+@dataclass
+class ProxyLevel:
+    """One LOD level: bins ``k0 .. k0 + n_bins - 1`` of ``size`` steps on every line.
+
+    ``points (n_lines, n_bins, 2)``: end point ``(a, b)`` per line and bin;
+    ``valid (n_lines, n_bins)``; ``support (n_lines, n_bins, 2)`` (two views only);
+    ``sums (n_lines + 1, n_bins, 2)`` and ``counts (n_lines + 1, n_bins)``: running sums.
+    """
+
+    level: int
+    size: int
+    k0: int
+    points: np.ndarray
+    valid: np.ndarray
+    support: np.ndarray | None = None
+    sums: np.ndarray | None = field(default=None, repr=False)
+    counts: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def n_bins(self):
+        return self.points.shape[1]
+
+
+def _support_point(support, tilt):
+    sb, cb = math.sin(tilt), math.cos(tilt)
+    mp, mm = support[..., 0], support[..., 1]
+    return np.stack([(mp - mm) / (2 * sb), -(mp + mm) / (2 * cb)], axis=-1)
+
+
+def proxy_bins(a, b, valid, grid: SweepGrid, b0: int, views: int = 1,
+               tilt_deg: float = 15.0) -> ProxyLevel:
+    """Level 0: every ``b0`` steps the highest sample (one view) or the two support values
+    (two views) of each line."""
+    nl, ns = a.shape
+    k0 = grid.m0 // b0
+    k1 = (grid.m0 + ns - 1) // b0
+    nb = k1 - k0 + 1
+    pad_front = grid.m0 - k0 * b0
+    total = nb * b0
+    def padded(x, fill):
+        out = np.full((nl, total), fill, dtype=x.dtype)
+        out[:, pad_front:pad_front + ns] = x
+        return out.reshape(nl, nb, b0)
+    a_, b_, v_ = padded(a, 0.0), padded(b, np.inf), padded(valid, False)
+    any_valid = v_.any(axis=2)
+    if views == 1:
+        key = np.where(v_, b_, np.inf)
+        arg = np.argmin(key, axis=2)
+        pa = np.take_along_axis(a_, arg[..., None], axis=2)[..., 0]
+        pb = np.take_along_axis(b_, arg[..., None], axis=2)[..., 0]
+        points = np.stack([pa, pb], axis=-1)
+        points[~any_valid] = 0.0
+        return ProxyLevel(0, b0, k0, points, any_valid)
+    tilt = math.radians(tilt_deg)
+    sb, cb = math.sin(tilt), math.cos(tilt)
+    proj_p = np.where(v_, a_ * sb - b_ * cb, -np.inf)
+    proj_m = np.where(v_, -a_ * sb - b_ * cb, -np.inf)
+    support = np.stack([proj_p.max(axis=2), proj_m.max(axis=2)], axis=-1)
+    support[~any_valid] = 0.0
+    points = _support_point(support, tilt)
+    return ProxyLevel(0, b0, k0, points, any_valid, support)
+
+
+def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> ProxyLevel:
+    """The next coarser level: bin ``K`` is the maximum of fine bins ``2K`` and ``2K+1``."""
+    k0 = fine.k0 // 2
+    k1 = (fine.k0 + fine.n_bins - 1) // 2
+    nb = k1 - k0 + 1
+    nl = fine.points.shape[0]
+    off = fine.k0 - 2 * k0  # 0 or 1: index of the first fine bin within the first pair
+    def pairs(x, fill):
+        out = np.full((nl, 2 * nb) + x.shape[2:], fill, dtype=x.dtype)
+        out[:, off:off + fine.n_bins] = x
+        return out.reshape((nl, nb, 2) + x.shape[2:])
+    v2 = pairs(fine.valid, False)
+    valid = v2.any(axis=2)
+    if views == 1:
+        p2 = pairs(fine.points, 0.0)
+        key = np.where(v2, p2[..., 1], np.inf)
+        pick = np.argmin(key, axis=2)
+        points = np.take_along_axis(p2, pick[..., None, None], axis=2)[:, :, 0]
+        points[~valid] = 0.0
+        return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid)
+    s2 = pairs(fine.support, -np.inf)
+    s2 = np.where(v2[..., None], s2, -np.inf)
+    support = s2.max(axis=2)
+    support[~valid] = 0.0
+    points = _support_point(support, math.radians(tilt_deg))
+    return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid, support)
+
+
+def running_sums(level: ProxyLevel) -> ProxyLevel:
+    """Attach the running sums across lines (float64) to ``level`` and return it."""
+    pts = np.where(level.valid[..., None], level.points, 0.0).astype(np.float64)
+    nl, nb = level.valid.shape
+    level.sums = np.zeros((nl + 1, nb, 2))
+    level.sums[1:] = np.cumsum(pts, axis=0)
+    level.counts = np.zeros((nl + 1, nb), np.int64)
+    level.counts[1:] = np.cumsum(level.valid, axis=0)
+    return level
+
+
+def sector_average(level: ProxyLevel, line, bin_, half_width):
+    """Average end point over lines ``[line - h, line + h]`` at bin index ``bin_`` (array
+    indices), shrinking ``h`` until every line in the window has data.
+
+    Returns ``points (n, 2)`` and ``ok (n,)`` (False where even the receiver's own line has
+    no data, or the bin is outside the level)."""
+    line = np.asarray(line, np.int64)
+    bin_ = np.asarray(bin_, np.int64)
+    nl = level.valid.shape[0]
+    inside = (bin_ >= 0) & (bin_ < level.n_bins) & (line >= 0) & (line < nl)
+    kb = np.where(inside, bin_, 0)
+    li = np.where(inside, line, 0)
+
+    def full(h):
+        lo, hi = li - h, li + h + 1
+        ok = inside & (h >= 0) & (lo >= 0) & (hi <= nl)
+        lo_c, hi_c = np.clip(lo, 0, nl), np.clip(hi, 0, nl)
+        cnt = level.counts[hi_c, kb] - level.counts[lo_c, kb]
+        return ok & (cnt == 2 * h + 1)
+
+    lo = np.full(line.shape, -1, np.int64)
+    hi = np.asarray(half_width, np.int64).copy()
+    while np.any(lo < hi):
+        mid = (lo + hi + 1) // 2
+        f = full(mid) & (lo < hi)
+        lo = np.where(f, mid, lo)
+        hi = np.where(~f & (lo < hi), mid - 1, hi)
+    ok = lo >= 0
+    h = np.maximum(lo, 0)
+    top, bot = np.clip(li + h + 1, 0, nl), np.clip(li - h, 0, nl)
+    pts = (level.sums[top, kb] - level.sums[bot, kb]) / (2 * h + 1)[:, None]
+    return pts, ok
+
+
+@dataclass
+class Proxy:
+    """The proxy of one orientation: its sweep grid and LOD levels (with running sums)."""
+
+    grid: SweepGrid
+    levels: list
+
+
+def build_proxy(gbuffer: GBuffer, settings: Settings, alpha: float) -> Proxy:
+    """Every stage of the proxy for one orientation: samples, level-0 bins, LOD levels
+    (all of them if ``settings.lod``, else level 0 only), running sums."""
+    grid = sweep_grid(gbuffer.shape, alpha)
+    a, b, valid = line_samples(gbuffer, grid)
+    level = proxy_bins(a, b, valid, grid, settings.b0, settings.views, settings.view_tilt_deg)
+    levels = [running_sums(level)]
+    if settings.lod:
+        for _ in range(1, n_levels(gbuffer.shape, settings.b0)):
+            level = proxy_lod(level, settings.views, settings.view_tilt_deg)
+            levels.append(running_sums(level))
+    return Proxy(grid, levels)

@@ -1,0 +1,102 @@
+import numpy as np
+import pytest
+
+from ssffao.camera import OrthographicCamera, PerspectiveCamera
+from ssffao.gbuffer import GBuffer, load_gbuffer, normals_from_depth, save_gbuffer
+from synthetic import perspective, plane_gbuffer
+
+
+def test_npz_round_trip_keeps_everything(tmp_path, rng):
+    cam = perspective(32, 18, 3, 2)
+    d = rng.uniform(1, 5, (22, 38)).astype(np.float32)
+    d[0, 0] = np.inf
+    n = rng.normal(size=(22, 38, 3))
+    g = GBuffer(d, cam, 3, 2, n, np.eye(4), 2.5)
+    save_gbuffer(tmp_path / "g.npz", g)
+    h = load_gbuffer(tmp_path / "g.npz")
+    assert h.depth.dtype == np.float32
+    np.testing.assert_array_equal(h.depth, d)
+    np.testing.assert_array_equal(h.normals, n)
+    assert h.camera == cam and (h.gx, h.gy) == (3, 2) and h.radius == 2.5
+    np.testing.assert_array_equal(h.view_matrix, np.eye(4))
+    assert not list(tmp_path.glob("*.tmp*"))
+
+
+def test_orthographic_round_trip(tmp_path):
+    cam = OrthographicCamera(0.5, 0.5, 8, 8)
+    g = GBuffer(np.ones((16, 16)), cam)
+    save_gbuffer(tmp_path / "o.npz", g)
+    assert load_gbuffer(tmp_path / "o.npz").camera == cam
+
+
+@pytest.mark.parametrize("depth, match", [
+    (np.array([[1.0, np.nan], [1, 1]]), "NaN"),
+    (np.array([[1.0, 0.0], [1, 1]]), "positive"),
+    (np.array([[1.0, -2.0], [1, 1]]), "positive"),
+    (np.array([[1.0, -np.inf], [1, 1]]), "positive"),
+    (np.ones(5), "2-D"),
+    (np.ones((1, 5)), "at least 2 x 2"),
+    (np.array([["a", "b"], ["c", "d"]]), "real-valued"),
+])
+def test_bad_depth_is_named(depth, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        GBuffer(depth, PerspectiveCamera(1, 1, 1, 1))
+
+
+def test_bad_guard_normals_camera():
+    cam = PerspectiveCamera(1, 1, 1, 1)
+    with pytest.raises(ValueError, match="leaves no inner pixels"):
+        GBuffer(np.ones((10, 10)), cam, 5, 0)
+    with pytest.raises(ValueError, match=">= 0"):
+        GBuffer(np.ones((10, 10)), cam, -1, 0)
+    with pytest.raises(ValueError, match="normals must have shape"):
+        GBuffer(np.ones((10, 10)), cam, normals=np.ones((10, 10)))
+    with pytest.raises(TypeError, match="camera"):
+        GBuffer(np.ones((10, 10)), "camera")
+    with pytest.raises(ValueError, match="view_matrix"):
+        GBuffer(np.ones((10, 10)), cam, view_matrix=np.eye(3))
+
+
+def test_load_errors_name_the_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nope.npz"):
+        load_gbuffer(tmp_path / "nope.npz")
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip file at all")
+    with pytest.raises(ValueError, match="bad.npz"):
+        load_gbuffer(bad)
+    np.savez(tmp_path / "nodepth.npz", fx=1.0)
+    with pytest.raises(KeyError, match="depth"):
+        load_gbuffer(tmp_path / "nodepth.npz")
+    np.savez(tmp_path / "nocam.npz", depth=np.ones((4, 4)))
+    with pytest.raises(KeyError, match="cx"):
+        load_gbuffer(tmp_path / "nocam.npz")
+
+
+@pytest.mark.parametrize("normal", [(0, 0, 1), (0.3, 0.5, 0.8), (-0.6, 0.2, 0.5), (0, 0.95, 0.3)])
+def test_normals_from_depth_on_planes(normal):
+    g = plane_gbuffer(normal)
+    n = normals_from_depth(g.depth, g.camera)
+    expected = np.asarray(normal, float) / np.linalg.norm(normal)
+    finite = np.isfinite(g.depth)
+    np.testing.assert_allclose(n[finite], np.broadcast_to(expected, n[finite].shape), atol=1e-6)
+
+
+def test_normals_stay_clean_at_a_discontinuity():
+    # two fronto-parallel planes at depth 2 and 10: every pixel keeps (0, 0, 1)
+    cam = PerspectiveCamera(20, 20, 8, 8)
+    d = np.full((16, 16), 2.0)
+    d[:, 8:] = 10.0
+    n = normals_from_depth(d, cam)
+    np.testing.assert_allclose(n, np.broadcast_to([0, 0, 1.0], n.shape), atol=1e-9)
+
+
+def test_normals_face_the_camera_and_sky_is_zero(rng):
+    cam = PerspectiveCamera(20, 20, 8, 8)
+    d = rng.uniform(1, 3, (16, 16))
+    d[3, 3] = np.inf
+    n = normals_from_depth(d, cam)
+    v = cam.view_dirs(*cam.pixel_grid(16, 16))
+    finite = np.isfinite(d)
+    assert np.all(np.sum(n * v, axis=-1)[finite] > 0)
+    np.testing.assert_array_equal(n[3, 3], 0)
+    np.testing.assert_allclose(np.linalg.norm(n[finite], axis=-1), 1)

@@ -1,0 +1,135 @@
+"""The ray-traced references against answers known by quadrature."""
+
+import numpy as np
+import pytest
+
+from ssffao.falloff import make_falloff
+from ssffao.raytrace import (cosine_directions, object_space_reference,
+                             screen_space_reference)
+from ssffao.settings import Settings
+from quadrature import profile_obscurance
+from synthetic import ortho_profile, perspective, plane_gbuffer
+
+
+def test_cosine_directions_are_stratified_and_cosine_weighted(rng):
+    n = np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 0.8]])
+    w = cosine_directions(n, 4096, rng)
+    np.testing.assert_allclose(np.linalg.norm(w, axis=-1), 1, atol=1e-12)
+    cos = np.sum(w * n[:, None], axis=-1)
+    assert np.all(cos >= 0)
+    # E[cos] = 2/3 for cosine-weighted directions; stratification makes it tight
+    np.testing.assert_allclose(cos.mean(axis=1), 2 / 3, atol=2e-3)
+    w2 = cosine_directions(n, 10, rng)   # non-square counts: Latin hypercube
+    assert w2.shape == (2, 10, 3)
+
+
+@pytest.mark.parametrize("falloff", ["rational", "linear", "constant"])
+@pytest.mark.parametrize("normal", [(0, 0, 1), (0.5, 0.3, 0.8), (-0.2, 0.9, 0.4)])
+def test_a_plane_is_never_occluded(falloff, normal):
+    g = plane_gbuffer(normal, inner=(24, 18), guard=(4, 3))
+    a = screen_space_reference(g, make_falloff(falloff, 3.0), rays=64, processes=1)
+    assert np.max(a) < 1e-4
+
+
+def _trench(x):
+    return np.where(np.abs(x) < 4.0, 0.0, 8.0)
+
+
+def _wall(x):
+    return np.where(x < 3.0, 0.0, 30.0)
+
+
+def _profile_case(profile, x_r, falloff, width=41):
+    g = ortho_profile(profile, width=width, height=41)
+    xs = (np.arange(width) + 0.5) - width / 2
+    zs = profile(xs)
+    f = make_falloff(falloff, 6.0)
+    col = int(round(x_r + width / 2 - 0.5))
+    y_lo, y_hi = -20.0, 20.0   # the sheet spans the pixel-centre rows
+    exact = profile_obscurance(xs, zs, xs[col], profile(xs[col]), f, y_lo=y_lo, y_hi=y_hi)
+    return g, f, col, exact
+
+
+CASES = [("trench centre", _trench, 0.0), ("beside a wall", _wall, -1.0),
+         ("corner", _wall, 2.0)]
+
+
+@pytest.mark.parametrize("name, profile, x_r", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("falloff", ["linear", "rational", "smoothstep"])
+def test_screen_space_reference_matches_quadrature(name, profile, x_r, falloff):
+    g, f, col, exact = _profile_case(profile, x_r, falloff)
+    a = screen_space_reference(g, f, rays=4096, pixels=([20], [col]), processes=1)
+    assert exact > 0.02
+    assert a[0] == pytest.approx(exact, abs=0.01)
+
+
+@pytest.mark.parametrize("name, profile, x_r", CASES, ids=[c[0] for c in CASES])
+def test_dense_estimator_matches_quadrature(name, profile, x_r):
+    from ssffao.reference.combine import ambient_obscurance
+    g, f, col, exact = _profile_case(profile, x_r, "linear")
+    s = Settings(directions=64, radius=6.0, falloff="linear")
+    a = ambient_obscurance(g, s, method="dense").obscurance
+    assert a[20, col] == pytest.approx(exact, abs=0.01)
+
+
+def test_object_space_reference_sees_the_true_wall():
+    """Object space traces the mesh's vertical wall; quadrature of the same wall."""
+    import trimesh
+    from ssffao.scenes.render import mesh_to_view, render_gbuffer
+    # floor z in [-20, 20] (y up), wall at x >= 3 of height 30
+    floor = trimesh.creation.box(extents=(200, 1, 200))
+    floor.apply_translation((0, -0.5, 0))
+    wall = trimesh.creation.box(extents=(50, 30, 200))
+    wall.apply_translation((3 + 25, 15, 0))
+    mesh = trimesh.util.concatenate([floor, wall])
+    g, view = render_gbuffer(mesh, (0, 100, 0), (0, 0, 0), up=(0, 0, -1), size=(41, 41),
+                             guard=0, orthographic_height=41.0, return_view=True)
+    f = make_falloff("linear", 6.0)
+    xs = np.array([-100.0, 3.0, 3.0, 100.0])
+    zs = np.array([0.0, 0.0, 30.0, 30.0])
+    col = 17   # x = -3
+    exact = profile_obscurance(xs, zs, -3.0, 0.0, f)
+    a = object_space_reference(g, mesh_to_view(mesh, view), f, rays=4096,
+                               pixels=([20], [col]), processes=1)
+    assert a[0] == pytest.approx(exact, abs=0.01)
+
+
+def test_references_agree_on_a_height_field_seen_from_above():
+    """Terrain seen straight from above is a height field from the camera: the
+    screen-space sheet and the mesh are the same surface up to resolution."""
+    from ssffao.scenes.procedural import fractal_terrain
+    from ssffao.scenes.render import mesh_to_view, render_gbuffer
+    spec = fractal_terrain(0, detail=0.25)
+    lo, hi = spec.mesh.bounds
+    centre = (lo + hi) / 2
+    eye = (centre[0], hi[1] + 2000, centre[2])
+    g, view = render_gbuffer(spec.mesh, eye, (centre[0], lo[1], centre[2]), up=(0, 0, -1),
+                             size=(48, 48), guard=(8, 8),
+                             orthographic_height=0.6 * (hi[0] - lo[0]), return_view=True)
+    f = make_falloff("rational", 150.0)
+    ss = screen_space_reference(g, f, rays=256, processes=1)
+    os_ = object_space_reference(g, mesh_to_view(spec.mesh, view), f, rays=256, processes=1)
+    assert np.mean(np.abs(ss - os_)) < 0.02
+    assert np.mean(ss) > 0.02
+
+
+def test_seeds_and_determinism():
+    g = plane_gbuffer((0, 0, 1), inner=(8, 6), guard=(0, 0))
+    g = ortho_profile(_trench, width=21, height=9)
+    f = make_falloff("rational", 6.0)
+    a = screen_space_reference(g, f, rays=16, seed=3, processes=1)
+    b = screen_space_reference(g, f, rays=16, seed=3, processes=2)
+    c = screen_space_reference(g, f, rays=16, seed=4, processes=1)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_bad_input_is_named():
+    g = plane_gbuffer((0, 0, 1), inner=(8, 6), guard=(1, 1))
+    f = make_falloff("rational", 1.0)
+    with pytest.raises(ValueError, match="rays"):
+        screen_space_reference(g, f, rays=0)
+    with pytest.raises(ValueError, match="inside the inner image"):
+        screen_space_reference(g, f, pixels=([100], [0]))
+    with pytest.raises(ValueError, match="mesh_view"):
+        object_space_reference(g, (np.zeros((3, 2)), np.zeros((1, 3))), f)

@@ -1,0 +1,44 @@
+import pytest
+
+from ssffao.settings import Settings
+
+
+def test_defaults_are_the_papers():
+    s = Settings()
+    assert s.directions == 16 and s.orientations == 8 and s.b0 == 10 and s.views == 1
+    assert s.falloff_fn.name == "rational"
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(directions=15), "even"),
+    (dict(directions=2), "directions must be between"),
+    (dict(directions=2.5), "integer"),
+    (dict(b0=0), "b0"),
+    (dict(views=3), "views"),
+    (dict(view_tilt_deg=0), "view_tilt_deg"),
+    (dict(view_tilt_deg=75), "view_tilt_deg"),
+    (dict(near_radius=-1), "near_radius"),
+    (dict(near_step=0), "near_step"),
+    (dict(radius=0), "radius"),
+    (dict(radius=float("nan")), "radius"),
+    (dict(falloff="nope"), "unknown falloff"),
+    (dict(lod="yes"), "lod"),
+    (dict(guard=(1,)), "guard"),
+    (dict(guard=(1, -1)), "guard gy"),
+    (dict(quadrature=0), "quadrature"),
+    (dict(falloff_distance="mid"), "falloff_distance"),
+    (dict(far_spacing=0), "far_spacing"),
+    (dict(sector_scale=-1), "sector_scale"),
+])
+def test_impossible_settings_are_named(kwargs, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        Settings(**kwargs)
+
+
+def test_replace_validates_and_digest_changes():
+    s = Settings()
+    assert s.replace(directions=32).directions == 32
+    with pytest.raises(ValueError):
+        s.replace(directions=7)
+    assert s.digest() != s.replace(radius=2.0).digest()
+    assert s.digest() == Settings().digest()
