@@ -55,9 +55,11 @@ the view ray behind ``S``. The interval adds
     (G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) / sum_i w_i g_i
 
 (Gauss-Legendre nodes ``theta_i``, ``g = dG/dtheta``): exact for constant ``F``.
-A far-field sample stands for a footprint (a bin or texel) of the receiver's line; rays
-of the raised interval cleared every earlier footprint, so ``Q`` is first moved along
-``QS`` to the view ray of the footprint's near edge.
+A far-field proxy sample stands for a bin of the receiver's line whose value is a
+maximum: rays of the raised interval cleared every earlier bin, so ``Q`` is first moved
+along ``QS`` to ``Q'`` on the view ray through the bin's near edge, and rays passing below
+``Q'`` hit that view ray below ``Q'`` (the surface is taken to rise at the bin's near
+edge, the most occluding shape the bin's maximum allows).
 ``falloff_distance="endpoint"`` uses ``F(|S - P|)`` instead (the cruder estimator).
 """
 
@@ -282,8 +284,9 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         For a sparse sample standing for a footprint (a proxy bin, a MIP texel): the
         direction (perspective) or position (orthographic, ``a``) of the view ray through
         the footprint's near edge. The segment from the previous sample is clipped to start
-        on that ray: rays of the raised interval cleared every earlier footprint, so they
-        cannot hit the part of the segment over them.
+        on that ray (rays of the raised interval cleared every earlier footprint, so they
+        cannot hit the part of the segment over them), and rays passing below the clipped
+        start hit the near-edge view ray below it.
     """
     if active is None:
         active = np.ones(state.theta.shape, bool)
@@ -307,7 +310,13 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
             kind = state.prev_kind[idx]
             q0 = state.prev[idx].copy()
             if near_edge is not None:
-                q0 = _clip_to_footprint(q0, sp, near_edge[idx], kind, camera_perspective)
+                ne = near_edge[idx]
+                q0 = _clip_to_footprint(q0, sp, ne, kind, camera_perspective)
+                if camera_perspective:
+                    wall = ne / np.linalg.norm(ne, axis=-1, keepdims=True)
+                else:
+                    wall = np.zeros_like(ne)
+                    wall[:, 1] = 1.0
             if camera_perspective:
                 down = sp / np.linalg.norm(sp, axis=-1, keepdims=True)
             else:
@@ -319,6 +328,15 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
                 th = lo + xi * (hi - lo)
                 omega = np.cos(th)[:, None] * vv + np.sin(th)[:, None] * t
                 d_seg = _ray_segment_distance(p, omega, q0, sp)
+                if near_edge is not None:
+                    # rays passing below the clipped start hit the footprint's near-edge
+                    # wall (the view ray down from there)
+                    e = sp - q0
+                    with np.errstate(divide="ignore", invalid="ignore"):
+                        lam = _cross(q0 - p, omega) / _cross(omega, e)
+                    d_wall = _ray_skirt_distance(p, omega, q0, wall)
+                    use = (kind == PREV_POINT) & ~(lam >= 0) & np.isfinite(d_wall)
+                    d_seg = np.where(use, d_wall, d_seg)
                 d_skirt = _ray_skirt_distance(p, omega, sp, down)
                 d_end = np.linalg.norm(sp - p, axis=-1)
                 dist = np.where(kind == PREV_POINT, d_seg,
