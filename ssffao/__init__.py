@@ -10,6 +10,10 @@ CPU versions (:mod:`ssffao.fast`), ray-traced references, metrics and batch tool
 
 __version__ = "0.1.0"
 
+from . import _jitcache
+
+_jitcache.configure()
+
 from .api import AOResult, ambient_occlusion, compute_ao
 from .camera import (OrthographicCamera, PerspectiveCamera, camera_from_projection,
                      linear_depth_from_ndc, linear_depth_from_ray_length,

@@ -85,7 +85,8 @@ class Settings:
     radius : float
         The falloff radius R, in view-space units.
     quadrature : int
-        Gauss-Legendre nodes per horizon interval for the falloff integral.
+        Nodes (a power of 2) of the composite midpoint rule per piece of a raised horizon
+        interval, for the falloff integral.
     falloff_distance : {"segment", "endpoint"}
         Distance at which a raised horizon interval evaluates the falloff: exact
         distance along each ray to the segment between the previous and the new sample,
@@ -111,7 +112,7 @@ class Settings:
     far_only: bool = False
     falloff: object = "rational"
     radius: float = 1.0
-    quadrature: int = 3
+    quadrature: int = 4
     falloff_distance: str = "segment"
     guard: tuple | None = None
     skip_sky: bool = True
@@ -139,7 +140,10 @@ class Settings:
         s(self, "near_radius", _float_in("near_radius", self.near_radius, 0.0, 1e6))
         s(self, "near_step", _float_in("near_step", self.near_step, 0.0, 64.0, lo_open=True))
         s(self, "radius", _float_in("radius", self.radius, 0.0, 1e300, lo_open=True))
-        s(self, "quadrature", _int_in("quadrature", self.quadrature, 1, 16))
+        q = _int_in("quadrature", self.quadrature, 1, 64)
+        if q & (q - 1):
+            raise ValueError(f"quadrature must be a power of 2 (1, 2, 4, ...), got {q}")
+        s(self, "quadrature", q)
         if self.falloff_distance not in ("segment", "endpoint"):
             raise ValueError("falloff_distance must be 'segment' or 'endpoint', got "
                              f"{self.falloff_distance!r}")

@@ -12,7 +12,8 @@ Within ``near_radius`` the samples are exactly the points where ``P``'s screen l
 the sheet's triangle edges (the pixel-centre columns ``u in Z + 1/2``, rows
 ``v in Z + 1/2`` and diagonals ``u - v in Z``). Since ``P`` is a pixel centre, these
 distances are the same for every receiver: ``k / |cos a|``, ``k / |sin a|`` and
-``k / |cos a - sin a|``. The sheet is straight between consecutive crossings, so there the
+``k / |cos a - sin a|``, and so is each sample's place in the grid
+(:func:`march_stencil`): a sample on an edge blends the edge's two vertices. The sheet is straight between consecutive crossings, so there the
 march traces the slice's polyline exactly: the horizon is exact and so is the segment
 distance of the falloff. Beyond ``near_radius`` it steps uniformly by ``near_step``.
 
@@ -25,35 +26,118 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import sample_sheet
+from ..geometry import sample_sheet, sheet_param
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .receivers import Receivers, receivers
 from .slices import (HorizonState, directions, horizon_update, obscurance, plane_coords,
                      receiver_frame, slice_weights)
 
-__all__ = ["march_distances", "dense_march", "start_state", "dense_ao"]
+__all__ = ["march_samples", "march_distances", "march_stencil", "sample_at_offsets",
+           "dense_march", "start_state", "dense_ao"]
 
 
-def march_distances(alpha: float, limit: float, settings: Settings) -> np.ndarray:
+EDGE_GENERIC, EDGE_COLUMN, EDGE_ROW, EDGE_DIAGONAL = -1, 0, 1, 2
+
+
+def march_samples(alpha: float, limit: float, settings: Settings):
     """Sample distances (pixels, increasing) of the dense march along ``alpha`` up to
-    ``limit``: every triangle-edge crossing within ``near_radius`` (when
-    ``settings.near_exact``), then multiples of ``near_step``."""
+    ``limit``, and on which kind of sheet edge each lies: every triangle-edge crossing
+    within ``near_radius`` (when ``settings.near_exact``) -- a pixel-centre column
+    (``EDGE_COLUMN``), row (``EDGE_ROW``) or main diagonal (``EDGE_DIAGONAL``) -- then
+    multiples of ``near_step`` (``EDGE_GENERIC``)."""
     step = settings.near_step
     exact = settings.near_radius if settings.near_exact else 0.0
     exact = min(exact, limit)
     c, s = np.cos(alpha), np.sin(alpha)
-    parts = []
-    for rate in (abs(c), abs(s), abs(c - s)):
+    ts, kinds = [np.zeros(0)], [np.zeros(0, np.int64)]
+    for kind, rate in ((EDGE_COLUMN, abs(c)), (EDGE_ROW, abs(s)), (EDGE_DIAGONAL, abs(c - s))):
         if rate > 1e-12:
-            parts.append(np.arange(1, int(np.floor(exact * rate)) + 1) / rate)
-    t = np.sort(np.concatenate(parts)) if parts else np.zeros(0)
+            t = np.arange(1, int(np.floor(exact * rate)) + 1) / rate
+            ts.append(t)
+            kinds.append(np.full(len(t), kind))
+    t = np.concatenate(ts)
+    kind = np.concatenate(kinds)
+    order = np.argsort(t, kind="stable")
+    t, kind = t[order], kind[order]
     if len(t):
-        t = t[np.concatenate([[True], np.diff(t) > 1e-9])]
+        keep = np.concatenate([[True], np.diff(t) > 1e-9])   # a lattice point: keep one
+        t, kind = t[keep], kind[keep]
     if np.isfinite(limit):
         k = np.arange(int(np.floor(exact / step)) + 1, int(np.ceil(limit / step)) + 1)
         t = np.concatenate([t, k * step])
-    return t[t < limit] if np.isfinite(limit) else t
+        kind = np.concatenate([kind, np.full(len(k), EDGE_GENERIC)])
+    sel = t < limit
+    return t[sel], kind[sel]
+
+
+def march_distances(alpha: float, limit: float, settings: Settings) -> np.ndarray:
+    """The distances of :func:`march_samples`."""
+    return march_samples(alpha, limit, settings)[0]
+
+
+def march_stencil(alpha: float, dists, kinds):
+    """Where each march sample reads the sheet, relative to the receiver's pixel:
+    ``(dr, dc, wgt)`` of shape ``(n, 3)``, vertex offsets (rows, columns) and weights.
+
+    A receiver sits on a pixel centre, so the ``k``-th sample has the same offset within
+    the grid of pixel centres for every receiver of a direction. A sample on a triangle
+    edge blends the edge's two vertices (the third entry repeats the first with weight 0)
+    and is valid when both are: the sheet's boundary edges belong to the sheet, and the
+    choice between the two triangles sharing the edge cannot depend on rounding. Other
+    samples use their triangle (lower ``fx >= fy``: ``(r0, c0), (r0, c0+1), (r0+1, c0+1)``
+    with weights ``1-fx, fx-fy, fy``; upper: ``(r0, c0), (r0+1, c0), (r0+1, c0+1)`` with
+    ``1-fy, fy-fx, fx``), as :func:`ssffao.geometry.sample_sheet` does."""
+    dists = np.asarray(dists, float)
+    kinds = np.asarray(kinds)
+    x = dists * np.cos(alpha)
+    y = dists * np.sin(alpha)
+    c0, r0 = np.floor(x), np.floor(y)
+    fx, fy = x - c0, y - r0
+    n = len(dists)
+    dr = np.empty((n, 3), np.int64)
+    dc = np.empty((n, 3), np.int64)
+    wgt = np.empty((n, 3))
+    lower = fx >= fy
+    dr[:, 0], dc[:, 0] = r0, c0
+    dr[:, 1] = np.where(lower, r0, r0 + 1)
+    dc[:, 1] = np.where(lower, c0 + 1, c0)
+    dr[:, 2], dc[:, 2] = r0 + 1, c0 + 1
+    wgt[:, 0] = np.where(lower, 1 - fx, 1 - fy)
+    wgt[:, 1] = np.where(lower, fx - fy, fy - fx)
+    wgt[:, 2] = np.where(lower, fy, fx)
+    # samples on edges: the two end points of the edge
+    col = kinds == EDGE_COLUMN          # x is an integer: edge (r0, xc) - (r0 + 1, xc)
+    xc = np.round(x)
+    row = kinds == EDGE_ROW             # y is an integer: edge (yr, c0) - (yr, c0 + 1)
+    yr = np.round(y)
+    dia = kinds == EDGE_DIAGONAL        # x - y is an integer: edge (r0, c0) - (r0+1, c0+1)
+    m = np.round(x - y)
+    rd = np.floor(y)
+    fd = y - rd
+    for sel, (ra, ca, rb, cb, f) in (
+            (col, (r0, xc, r0 + 1, xc, fy)),
+            (row, (yr, c0, yr, c0 + 1, fx)),
+            (dia, (rd, rd + m, rd + 1, rd + m + 1, fd))):
+        dr[sel, 0], dc[sel, 0] = ra[sel], ca[sel]
+        dr[sel, 1], dc[sel, 1] = rb[sel], cb[sel]
+        dr[sel, 2], dc[sel, 2] = ra[sel], ca[sel]
+        wgt[sel, 0], wgt[sel, 1], wgt[sel, 2] = 1 - f[sel], f[sel], 0.0
+    return dr, dc, wgt
+
+
+def sample_at_offsets(q, rows, cols, dr, dc, wgt):
+    """Sheet values ``q`` (``1/d`` or ``d``; ``<= 0`` for sky) blended at the stencil of
+    one sample from receivers ``(rows, cols)``; ``nan`` where a vertex is sky, ``None``
+    entries (mask) where the stencil leaves the buffer."""
+    h, w = q.shape
+    r = rows[:, None] + dr[None, :]
+    c = cols[:, None] + dc[None, :]
+    inside = np.all((r >= 0) & (r < h) & (c >= 0) & (c < w), axis=1)
+    rc, cc = np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)
+    vals = q[rc, cc]
+    valid = np.all(vals > 0, axis=1)
+    return np.sum(vals * wgt[None, :], axis=1), valid, inside
 
 
 def start_state(gbuffer: GBuffer, rec: Receivers, alpha: float, *,
@@ -78,7 +162,12 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
     falloff = settings.falloff_fn
     longest = float(np.hypot(h, w)) + 1
     far = min(float(limit.max()) if limit.size else 0.0, longest)
-    for dist in march_distances(alpha, far, settings):
+    dists, kinds = march_samples(alpha, far, settings)
+    dr, dc, wgt = march_stencil(alpha, dists, kinds)
+    persp = gbuffer.camera.is_perspective
+    q = sheet_param(gbuffer.depth, gbuffer.camera)
+    q = np.where(np.isfinite(gbuffer.depth), q, -1.0)       # sky: q <= 0
+    for i, dist in enumerate(dists):
         uk = rec.u + dist * e[0]
         vk = rec.v + dist * e[1]
         on = (uk >= 0.5) & (uk <= w - 0.5) & (vk >= 0.5) & (vk <= h - 0.5)
@@ -87,7 +176,11 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
             if dist > settings.near_radius:
                 return state
             continue
-        d = sample_sheet(gbuffer.depth, gbuffer.camera, uk, vk)
+        qs, valid, inside = sample_at_offsets(q, rec.rows, rec.cols, dr[i], dc[i], wgt[i])
+        with np.errstate(divide="ignore"):
+            d = np.where(valid, 1.0 / qs if persp else qs, np.inf)
+        # a stencil reaching outside the buffer (its last row or column): general sampler
+        d = np.where(inside, d, sample_sheet(gbuffer.depth, gbuffer.camera, uk, vk))
         valid = np.isfinite(d)
         a, b = plane_coords(gbuffer.camera, alpha, uk, vk, np.where(valid, d, 1.0))
         horizon_update(state, np.stack([a, b], axis=-1), valid, falloff,

@@ -54,7 +54,15 @@ the view ray behind ``S``. The interval adds
 
     (G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) / sum_i w_i g_i
 
-(Gauss-Legendre nodes ``theta_i``, ``g = dG/dtheta``): exact for constant ``F``.
+with the composite midpoint rule in the angle: the interval is cut into ``quadrature``
+(a power of 2, default 4) equal cells by repeated bisection of the two unit directions, and
+each cell's centre direction is a node (no trigonometry; one node for pieces narrower than
+``NARROW_INTERVAL`` = 0.05 rad): exact for constant ``F``. The integrand is smooth within
+a piece; where the distance model changes inside an interval (below a clipped start, see
+below) the interval is split there and the pieces are weighted by their angular widths.
+Four nodes are converged (mean e_A on seven scenes: 0.882% with 4 nodes, 0.882% with 8,
+0.900% with 2). The horizon is kept as the unit vector
+``(cos theta_h, sin theta_h)``; a sample raises it iff ``w . V > cot(theta_h) (w . t)``.
 A far-field proxy sample stands for a bin of the receiver's line whose value is a
 maximum: rays of the raised interval cleared every earlier bin, so ``Q`` is first moved
 along ``QS`` to ``Q'`` on the view ray through the bin's near edge, and rays passing below
@@ -76,6 +84,8 @@ __all__ = [
 ]
 
 PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
+NARROW_INTERVAL = 0.05  # radians: raised intervals narrower than this use one node
+NARROW_SIN = float(np.sin(NARROW_INTERVAL))
 
 
 def directions(n: int) -> np.ndarray:
@@ -226,22 +236,31 @@ class HorizonState:
 
     def __init__(self, p, vv, t, c, s, *, from_receiver: bool = True):
         self.p, self.v, self.t, self.c, self.s = p, vv, t, c, s
-        self.theta = tangent_angle(c, s)
-        shape = self.theta.shape
+        # the horizon as the unit vector (cos theta_h, sin theta_h) in the (V, t) frame;
+        # it starts at the tangent direction (-s, c) / |(c, s)|, i.e. theta_n
+        norm = np.hypot(c, s)
+        self.h = np.stack([-s / norm, c / norm], axis=-1)
+        shape = c.shape
         self.prev = p.copy() if from_receiver else np.zeros(shape + (2,))
         self.prev_kind = np.full(shape, PREV_POINT if from_receiver else PREV_NONE, np.int8)
         self.integral = np.zeros(shape)
+
+    @property
+    def theta(self):
+        """The horizon angle ``theta_h`` from ``V``."""
+        return np.arctan2(self.h[..., 1], self.h[..., 0])
+
+    @property
+    def cot(self):
+        """``cot(theta_h)``: a sample with ``w . t > 0`` raises the horizon iff
+        ``w . V > cot(theta_h) (w . t)``."""
+        return self.h[..., 0] / self.h[..., 1]
 
     def copy(self):
         other = HorizonState.__new__(HorizonState)
         for k, val in self.__dict__.items():
             other.__dict__[k] = val.copy() if isinstance(val, np.ndarray) else val
         return other
-
-
-def _gauss(nodes):
-    x, wts = np.polynomial.legendre.leggauss(nodes)
-    return (x + 1) / 2, wts / 2
 
 
 def _clip_to_footprint(q0, s, edge, kind, perspective):
@@ -258,8 +277,60 @@ def _clip_to_footprint(q0, s, edge, kind, perspective):
     return out
 
 
+def _bisect(a, b):
+    """Unit bisector of unit vectors ``a`` and ``b`` (less than pi apart)."""
+    m = a + b
+    return m / np.linalg.norm(m, axis=-1, keepdims=True)
+
+
+def _angle(sin_p, cos_p):
+    """``atan2(sin_p, cos_p)``, by the arcsine series where the angle is below
+    ``NARROW_INTERVAL`` (error < 1e-12; the fast path avoids ``atan2`` there)."""
+    s2 = sin_p * sin_p
+    series = sin_p * (1 + s2 * (1 / 6 + s2 * (3 / 40 + s2 * (5 / 112))))
+    return np.where((cos_p > 0) & (sin_p < NARROW_SIN), series, np.arctan2(sin_p, cos_p))
+
+
+def _piece(ua, ub, vv, t, c, s, dist, falloff, nodes):
+    """Composite midpoint rule for ``F(D) g`` over the angles from unit vectors ``ua`` to
+    ``ub`` (``(cos, sin)`` in the (V, t) frame), with ``g = (n . w)(w . t)``.
+
+    The piece is cut into ``nodes`` equal angular cells by repeated bisection (no
+    trigonometry); each cell's centre (the bisector of its ends) is one node. Pieces
+    narrower than ``NARROW_INTERVAL`` get a single node. Returns per receiver
+    ``(sum_i g_i F(D_i), sum_i g_i, node count)``; ``dist(omega)`` gives ``D``.
+    """
+    sin_p = _cross(ua, ub)
+    cos_p = np.sum(ua * ub, axis=-1)
+    empty = ~(sin_p > 0)
+    narrow = (cos_p > 0) & (sin_p < NARROW_SIN)
+    num = np.zeros(len(c))
+    den = np.zeros(len(c))
+    levels = int(nodes).bit_length() - 1
+    for lv, use in ((0, narrow & ~empty), (levels, ~narrow & ~empty)):
+        if not use.any():
+            continue
+        bounds = [ua[use], ub[use]]
+        for _ in range(lv):
+            refined = [bounds[0]]
+            for lo, hi in zip(bounds[:-1], bounds[1:]):
+                refined += [_bisect(lo, hi), hi]
+            bounds = refined
+        cc, ss = c[use], s[use]
+        nu, de = np.zeros(use.sum()), np.zeros(use.sum())
+        for lo, hi in zip(bounds[:-1], bounds[1:]):
+            om = _bisect(lo, hi)
+            omega = om[:, :1] * vv[use] + om[:, 1:] * t[use]
+            g = np.maximum((cc * om[:, 0] + ss * om[:, 1]) * om[:, 1], 0.0)
+            nu += g * falloff(dist(omega, use))
+            de += g
+        num[use], den[use] = nu, de
+    count = np.where(narrow, 1, 1 << levels)
+    return num, den, count
+
+
 def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspective=True,
-                   nodes: int = 3, mode: str = "segment", active=None, near_edge=None):
+                   nodes: int = 4, mode: str = "segment", active=None, near_edge=None):
     """Update ``state`` with one sample per receiver.
 
     Parameters
@@ -275,7 +346,7 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         Skirts run along view rays: from the origin through ``S`` (perspective) or
         along ``+b`` (orthographic).
     nodes : int
-        Gauss-Legendre nodes per raised interval.
+        Nodes (a power of 2) of the composite midpoint rule per piece of a raised interval.
     mode : {"segment", "endpoint"}
         Falloff distance: exact distance to the segment, or ``|S - P|``.
     active : ndarray of bool (…), optional
@@ -289,69 +360,79 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         start hit the near-edge view ray below it.
     """
     if active is None:
-        active = np.ones(state.theta.shape, bool)
+        active = np.ones(state.c.shape, bool)
     w = sample - state.p
     wt = np.sum(w * state.t, axis=-1)
-    ok = active & valid & (wt > 0)
-    theta_s = np.where(ok, horizon_angle(np.where(ok[..., None], w, state.t), state.v,
-                                          state.t), np.inf)
-    raise_ = ok & (theta_s < state.theta)
+    wv = np.sum(w * state.v, axis=-1)
+    raise_ = active & valid & (wt > 0) & (wv > state.cot * wt)
     if np.any(raise_):
         idx = np.nonzero(raise_)
         p, vv, t = state.p[idx], state.v[idx], state.t[idx]
         c, s = state.c[idx], state.s[idx]
-        lo, hi = theta_s[idx], state.theta[idx]
         sp = sample[idx]
-        measure = occluded_measure(lo, hi, c, s)
-        if mode == "endpoint":
-            fmean = falloff(np.linalg.norm(sp - p, axis=-1))
-        elif mode == "segment":
-            xs, ws = _gauss(nodes)
-            kind = state.prev_kind[idx]
+        # unit horizon vectors (cos, sin) of the new sample S and of the old horizon H
+        us_ = np.stack([wv[idx], wt[idx]], axis=-1) / np.hypot(wv[idx], wt[idx])[:, None]
+        uh = state.h[idx]
+        sin_d = uh[:, 1] * us_[:, 0] - uh[:, 0] * us_[:, 1]
+        cos_d = uh[:, 0] * us_[:, 0] + uh[:, 1] * us_[:, 1]
+        delta = _angle(sin_d, cos_d)              # theta_h - theta_S > 0
+        measure = (c / 2 * (uh[:, 1] ** 2 - us_[:, 1] ** 2) + s / 2 * delta
+                   - s / 2 * (uh[:, 1] * uh[:, 0] - us_[:, 1] * us_[:, 0]))
+        d_end = np.linalg.norm(sp - p, axis=-1)
+        if mode not in ("segment", "endpoint"):
+            raise ValueError(f"falloff distance mode must be 'segment' or 'endpoint', got "
+                             f"{mode!r}")
+        kind = state.prev_kind[idx]
+        fmean = falloff(d_end)
+        if mode == "segment":
             q0 = state.prev[idx].copy()
+            u_mid = uh.copy()            # where the segment piece ends and the wall begins
+            wall = np.zeros_like(sp)
+            wall[:, 1] = 1.0
             if near_edge is not None:
                 ne = near_edge[idx]
                 q0 = _clip_to_footprint(q0, sp, ne, kind, camera_perspective)
                 if camera_perspective:
                     wall = ne / np.linalg.norm(ne, axis=-1, keepdims=True)
-                else:
-                    wall = np.zeros_like(ne)
-                    wall[:, 1] = 1.0
+                # split the interval at the angle of the clipped start Q'
+                xq = q0 - p
+                uq = np.stack([np.sum(xq * vv, -1), np.sum(xq * t, -1)], axis=-1)
+                lq = np.linalg.norm(uq, axis=-1)
+                ok = (kind == PREV_POINT) & (lq > 0)
+                uq = np.where(ok[:, None], uq / np.where(lq > 0, lq, 1.0)[:, None], uh)
+                below_s = _cross(us_, uq) <= 0           # theta_Q' <= theta_S: all wall
+                inside = _cross(uq, uh) > 0              # theta_Q' < theta_h: split there
+                u_mid = np.where((ok & below_s)[:, None], us_,
+                                 np.where((ok & inside)[:, None], uq, uh))
             if camera_perspective:
                 down = sp / np.linalg.norm(sp, axis=-1, keepdims=True)
             else:
                 down = np.zeros_like(sp)
                 down[:, 1] = 1.0
-            num = np.zeros(len(lo))
-            den = np.zeros(len(lo))
-            for xi, wi in zip(xs, ws):
-                th = lo + xi * (hi - lo)
-                omega = np.cos(th)[:, None] * vv + np.sin(th)[:, None] * t
-                d_seg = _ray_segment_distance(p, omega, q0, sp)
-                if near_edge is not None:
-                    # rays passing below the clipped start hit the footprint's near-edge
-                    # wall (the view ray down from there)
-                    e = sp - q0
-                    with np.errstate(divide="ignore", invalid="ignore"):
-                        lam = _cross(q0 - p, omega) / _cross(omega, e)
-                    d_wall = _ray_skirt_distance(p, omega, q0, wall)
-                    use = (kind == PREV_POINT) & ~(lam >= 0) & np.isfinite(d_wall)
-                    d_seg = np.where(use, d_wall, d_seg)
-                d_skirt = _ray_skirt_distance(p, omega, sp, down)
-                d_end = np.linalg.norm(sp - p, axis=-1)
-                dist = np.where(kind == PREV_POINT, d_seg,
-                                np.where(kind == PREV_SKIRT, d_skirt, d_end))
-                g = (c * np.cos(th) + s * np.sin(th)) * np.sin(th)
-                g = np.maximum(g, 0.0)
-                num += wi * g * falloff(dist)
-                den += wi * g
+            point = kind == PREV_POINT
+            skirt = kind == PREV_SKIRT
+
+            def dist_segment(omega, sel):
+                d_seg = _ray_segment_distance(p[sel], omega, q0[sel], sp[sel])
+                d_skirt = _ray_skirt_distance(p[sel], omega, sp[sel], down[sel])
+                return np.where(point[sel], d_seg, np.where(skirt[sel], d_skirt, d_end[sel]))
+
+            def dist_wall(omega, sel):
+                return _ray_skirt_distance(p[sel], omega, q0[sel], wall[sel])
+
+            num1, den1, n1 = _piece(us_, u_mid, vv, t, c, s, dist_segment, falloff, nodes)
+            num2, den2, n2 = _piece(u_mid, uh, vv, t, c, s, dist_wall, falloff, nodes)
+            # where both pieces count, weight each by its angular width per node
+            both = (den1 > 0) & (den2 > 0)
+            w1 = _angle(_cross(us_, u_mid), np.sum(us_ * u_mid, axis=-1))
+            w2 = delta - w1
+            f1 = np.where(both, w1 / n1, 1.0)
+            f2 = np.where(both, w2 / n2, 1.0)
+            num, den = num1 * f1 + num2 * f2, den1 * f1 + den2 * f2
             with np.errstate(invalid="ignore", divide="ignore"):
-                fmean = np.where(den > 0, num / den, falloff(np.linalg.norm(sp - p, axis=-1)))
-        else:
-            raise ValueError(f"falloff distance mode must be 'segment' or 'endpoint', got "
-                             f"{mode!r}")
+                fmean = np.where((kind != PREV_NONE) & (den > 0), num / den, fmean)
         state.integral[idx] += measure * fmean
-        state.theta[idx] = lo
+        state.h[idx] = us_
     # previous sample: the new point where valid, a skirt marker after a gap
     upd = active & valid
     state.prev[upd] = sample[upd]
