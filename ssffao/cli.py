@@ -350,5 +350,19 @@ def ao(gbuffer, out, method, directions, b0, views, lod, near_radius, far_only, 
         click.echo(json.dumps(res.stats))
 
 
+def _register_optional_commands():
+    """Commands that live in their own modules (imported lazily, so a missing optional
+    dependency only disables that command)."""
+    for module, name in (("ssffao.cli_bake", "bake"), ("ssffao.cli_bench", "bench")):
+        try:
+            mod = __import__(module, fromlist=[name])
+        except ImportError:
+            continue
+        main.add_command(getattr(mod, name))
+
+
+_register_optional_commands()
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
