@@ -35,7 +35,7 @@ from ..settings import METHODS, Settings
 from .farfield import far_march
 from .mipmap import depth_pyramid, pack_pyramid, point_far_march
 from .nearfield import march, march_stencil
-from .proxy import build_proxy, n_levels, pack_proxy, sweep_grid
+from .proxy import bound_table, build_proxy, n_levels, pack_proxy, sweep_grid
 from .receivers import packed, receivers
 from .schedule import near_end_int
 from .sheet import sheet_param
@@ -46,7 +46,8 @@ __all__ = ["ObscuranceResult", "ambient_obscurance"]
 
 _BLOCK = 256
 M_SSFFAO, M_MIPMAP, M_SPARSE, M_DENSE = range(4)
-_STAT_NAMES = ("near_samples", "far_samples", "raises", "stopped_by_reach")
+_STAT_NAMES = ("near_samples", "far_samples", "raises", "stopped_by_reach",
+               "stopped_converged")
 
 
 @dataclass
@@ -69,7 +70,8 @@ def _direction_kernel(method, q, persp, fx, fy, sx, sy, cx, cy, alpha_j, alpha_k
                       near_radius, b0, far_only,
                       n_lev, ratio, sector_scale, n_dirs, sums, counts, off, nbs, k0s,
                       p_values, p_valid, p_off, p_h, p_w, endpoint, code, radius, table,
-                      support, levels, reach, order, out_total, out_far, stats):
+                      support, levels, reach, btab, top_size, top_k0, m_start, m_end, converge, order,
+                      out_total, out_far, stats):
     n = us.shape[0]
     nblk = (n + _BLOCK - 1) // _BLOCK
     thx, thy, tlen = t_hat(persp, fx, fy, sx, sy, alpha_j)
@@ -100,11 +102,13 @@ def _direction_kernel(method, q, persp, fx, fy, sx, sy, cx, cy, alpha_j, alpha_k
             if method == M_SSFFAO:
                 i_p = -u0 * sa_k + v0 * ca_k
                 line = int(math.floor(i_p)) - line0
+                s_end = m_end if sigma > 0 else m_start
                 nf, r2, stop = far_march(st, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca_k,
                                          sa_k, u0, v0, s_p, line, sigma, x0, n_lev, b0, ratio,
                                          sector_scale, n_dirs, sums, counts, off, nbs, k0s,
                                          n_lines, endpoint, code, radius, table, support,
-                                         levels, reach)
+                                         levels, reach, btab, top_size, top_k0, s_end,
+                                         converge)
             elif method == M_MIPMAP or method == M_SPARSE:
                 nf, r2 = point_far_march(st, q, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca_k,
                                          sa_k, u0, v0, s_p, sigma, x0, n_lev, b0, ratio,
@@ -115,7 +119,10 @@ def _direction_kernel(method, q, persp, fx, fy, sx, sy, cx, cy, alpha_j, alpha_k
             stats[i, 0] += nn
             stats[i, 1] += nf
             stats[i, 2] += r1 + r2
-            stats[i, 3] += stop
+            if stop == 1:
+                stats[i, 3] += 1
+            elif stop == 2:
+                stats[i, 4] += 1
 
 
 def _reach_levels(gbuffer, rec, settings, reach):
@@ -207,6 +214,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     empty2 = np.zeros((1, 2))
     empty_i = np.zeros(1, np.int32)
     empty_l = np.zeros(1, np.int64)
+    empty_tab = np.zeros((2, 1, 1, 1, 3))
     if method == "mipmap":
         pv, pvalid, poff, ph, pw = pack_pyramid(depth_pyramid(gbuffer.depth))
     else:
@@ -228,9 +236,14 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
             pk = pack_proxy(proxy)
             sums, counts, off, nbs, k0s = pk.sums, pk.counts, pk.off, pk.nb, pk.k0
             lev = pk.n_levels
+            if settings.skip_converged:
+                btab, top_size, top_k0 = bound_table(proxy)
+            else:
+                btab, top_size, top_k0 = empty_tab, 1, 0
         else:
             sums, counts, off, nbs, k0s = empty2, empty_i, empty_l, empty_l, empty_l
             lev = n_lev
+            btab, top_size, top_k0 = empty_tab, 1, 0
         # receivers in sweep-line order: neighbours in the loop read neighbouring proxy
         # bins (a stable radix sort on the line index; within a line, raster order is
         # already monotonic along it)
@@ -249,7 +262,9 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                               settings.near_radius, settings.b0,
                               settings.far_only, lev, ratio, settings.sector_scale, n,
                               sums, counts, off, nbs, k0s, pv, pvalid, poff, ph, pw, endpoint,
-                              code, radius, table, float(support), levels, reach, order,
+                              code, radius, table, float(support), levels, reach, btab,
+                              top_size, top_k0, grid.m0, grid.m0 + grid.n_steps,
+                              settings.skip_converged and method == "ssffao", order,
                               total[j], far[j], stats)
     weights = slice_weights(gbuffer.camera, rec.u, rec.v, n)
     from ..reference.slices import obscurance

@@ -8,11 +8,12 @@ import math
 import numba
 
 from .config import JIT
-from .proxy import sector_average_packed
+from .proxy import sector_average_packed, window_box
 from .schedule import half_width, next_level
-from .slices import horizon_sample, ray_xy, rho_kappa, ST_PA, ST_PB
+from .slices import (ST_COT, ST_PA, ST_PB, ST_TA, ST_TB, ST_VA, ST_VB, horizon_sample,
+                     ray_xy, rho_kappa)
 
-__all__ = ["far_march", "edge_ray", "out_of_reach"]
+__all__ = ["far_march", "edge_ray", "out_of_reach", "cannot_rise"]
 
 _JIT = JIT
 
@@ -44,20 +45,68 @@ def out_of_reach(persp, pa, pb, ea, eb, support):
     return dist >= support
 
 
+@numba.njit(inline="always", **_JIT)
+def cannot_rise(st, btab, top_size, top_k0, sigma, x, line, n_lines, s_p, s_end,
+                sector_scale, n_dirs):
+    """True when no end point still ahead can raise the horizon: every sector average
+    from boundary ``x`` on lies in the box ``a in [a_lo, a_hi], b >= b_min`` of the
+    coarsest level over the widest window still possible, and the raise test
+    ``(S - P) . (V - cot t) > 0`` is linear in ``S``, so its maximum over the box is at a
+    corner (or unbounded when it grows with ``b``)."""
+    nb_top = btab.shape[3]
+    if sigma > 0:
+        k = x // top_size - top_k0
+        sense = 0
+    else:
+        k = (x - 1) // top_size - top_k0
+        sense = 1
+    if k < 0 or k >= nb_top:
+        return True
+    h = half_width(abs(s_end - s_p), sector_scale, n_dirs)
+    lo = max(0, line - h)
+    hi = min(n_lines - 1, line + h)
+    if lo > hi:
+        return True
+    b_min, a_lo, a_hi = window_box(btab, sense, lo, hi, k)
+    if not (b_min < math.inf):
+        return True
+    if sigma < 0:
+        a_lo, a_hi = -a_hi, -a_lo
+    cot = st[ST_COT]
+    al = st[ST_VA] - cot * st[ST_TA]
+    be = st[ST_VB] - cot * st[ST_TB]
+    if be > 0.0:
+        return False
+    base = -(st[ST_PA] * al + st[ST_PB] * be) + be * b_min
+    return max(al * a_lo, al * a_hi) + base <= 0.0
+
+
 @numba.njit(**_JIT)
 def far_march(st, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, u0, v0, s_p, line, sigma,
               x, n_levels, b0, ratio, sector_scale, n_dirs, sums, counts, off, nbs, k0s,
-              n_lines, endpoint, code, radius, table, support, levels, reach):
-    """March the proxy from boundary ``x``. Returns ``(samples, raises, stopped_by_reach)``.
+              n_lines, endpoint, code, radius, table, support, levels, reach, btab, top_size,
+              top_k0, s_end, converge):
+    """March the proxy from boundary ``x``. Returns ``(samples, raises, stop)`` with
+    ``stop`` 1 when the far field stopped because nothing ahead was within ``reach``,
+    2 when nothing ahead could raise the horizon (``converge``), else 0.
 
     ``(thx, thy)``: the half-direction's in-plane axis; ``(ca, sa)``: the orientation's
     screen direction; ``reach``: stop once the next bin is beyond this distance (inf: no
-    skip)."""
+    skip); ``btab, top_size, top_k0``: :func:`~ssffao.fast.proxy.bound_table`;
+    ``s_end``: where the receiver's line leaves the buffer. The bound is checked at the
+    start and whenever the level rises."""
     level = 0
     n = 0
     raises = 0
+    check = converge
     while True:
-        level = next_level(x, level, n_levels, b0, ratio, sigma, s_p)
+        new_level = next_level(x, level, n_levels, b0, ratio, sigma, s_p)
+        if converge and (check or new_level != level):
+            if cannot_rise(st, btab, top_size, top_k0, sigma, x, line, n_lines, s_p, s_end,
+                           sector_scale, n_dirs):
+                return n, raises, 2
+            check = False
+        level = new_level
         size = b0 << level
         if sigma > 0:
             k = x // size

@@ -23,7 +23,7 @@ from .slices import camera_args, rho_kappa, ray_xy, t_hat
 
 __all__ = ["SweepGrid", "ProxyLevel", "Proxy", "sweep_grid", "n_levels", "line_samples",
            "proxy_bins", "proxy_lod", "running_sums", "sector_average", "build_proxy",
-           "PackedProxy", "pack_proxy"]
+           "PackedProxy", "pack_proxy", "bound_table", "window_box"]
 
 _PAR = PARALLEL
 
@@ -309,3 +309,64 @@ def sector_average(level: ProxyLevel, line, bin_, half_width):
         out.reshape(-1, 2)[i] = a, b
         ok.flat[i] = good
     return out, ok
+
+
+def bound_table(proxy: Proxy):
+    """For the convergence skip: per line and coarsest-level bin, the box that holds every
+    end point still ahead, as a sparse table over lines (range queries in O(1)).
+
+    ``table[sense, j, line, bin] = (min b, min a, max a)`` over lines
+    ``[line, line + 2**j)``, over the end points of *every* level inside the coarsest
+    level's bins from ``bin`` on (``sense = 0``, marching along ``e``) or up to ``bin``
+    (``sense = 1``). A sector average is a mean of one level's end points, so it lies in
+    the box (two-view end points of a coarse bin can sit above and beside its fine ones,
+    hence every level). Returns ``(table, size, k0)`` of the coarsest level."""
+    top = proxy.levels[-1]
+    nl, nb = top.valid.shape
+    top_l = top.level
+    b = np.full((nl, nb), np.inf)
+    a_lo = np.full((nl, nb), np.inf)
+    a_hi = np.full((nl, nb), -np.inf)
+    for lv in proxy.levels:
+        k = lv.k0 + np.arange(lv.n_bins)
+        coarse = (k >> (top_l - lv.level)) - top.k0
+        pb = np.where(lv.valid, lv.points[..., 1], np.inf)
+        pa = lv.points[..., 0]
+        lo = np.where(lv.valid, pa, np.inf)
+        hi = np.where(lv.valid, pa, -np.inf)
+        for arr, vals, op in ((b, pb, np.minimum), (a_lo, lo, np.minimum), (a_hi, hi, np.maximum)):
+            out = arr.T.copy()
+            op.at(out, coarse, vals.T)
+            arr[:] = out.T
+    base = np.empty((2, nl, nb, 3))
+    # sense 0: suffix over bins (bins >= k); sense 1: prefix (bins <= k)
+    for sense, rev in ((0, True), (1, False)):
+        sl = (slice(None), slice(None, None, -1)) if rev else (slice(None), slice(None))
+        base[sense, ..., 0] = np.minimum.accumulate(b[sl], axis=1)[sl]
+        base[sense, ..., 1] = np.minimum.accumulate(a_lo[sl], axis=1)[sl]
+        base[sense, ..., 2] = np.maximum.accumulate(a_hi[sl], axis=1)[sl]
+    n_log = max(1, int(nl).bit_length())
+    table = np.empty((2, n_log, nl, nb, 3))
+    table[:, 0] = base
+    for j in range(1, n_log):
+        half = 1 << (j - 1)
+        prev = table[:, j - 1]
+        cur = prev.copy()
+        cur[:, :nl - half, :, 0] = np.minimum(prev[:, :nl - half, :, 0], prev[:, half:, :, 0])
+        cur[:, :nl - half, :, 1] = np.minimum(prev[:, :nl - half, :, 1], prev[:, half:, :, 1])
+        cur[:, :nl - half, :, 2] = np.maximum(prev[:, :nl - half, :, 2], prev[:, half:, :, 2])
+        table[:, j] = cur
+    return np.ascontiguousarray(table), top.size, top.k0
+
+
+@numba.njit(**JIT)
+def window_box(table, sense, lo, hi, k):
+    """``(min b, min a, max a)`` over lines ``lo..hi`` (inclusive) at coarse bin ``k``."""
+    j = 0
+    while (2 << j) <= hi - lo + 1:
+        j += 1
+    r = hi - (1 << j) + 1
+    b = min(table[sense, j, lo, k, 0], table[sense, j, r, k, 0])
+    a0 = min(table[sense, j, lo, k, 1], table[sense, j, r, k, 1])
+    a1 = max(table[sense, j, lo, k, 2], table[sense, j, r, k, 2])
+    return b, a0, a1
