@@ -59,7 +59,8 @@ def sample_sheet(depth, camera: Camera, u, v):
     u, v = np.broadcast_arrays(np.asarray(u, np.float64), np.asarray(v, np.float64))
     x = u - 0.5
     y = v - 0.5
-    inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+    tol = 1e-9  # rounding of rotated sweep coordinates must not push edge samples out
+    inside = (x >= -tol) & (x <= w - 1 + tol) & (y >= -tol) & (y <= h - 1 + tol)
     c0 = np.clip(np.floor(x).astype(np.int64), 0, w - 2)
     r0 = np.clip(np.floor(y).astype(np.int64), 0, h - 2)
     fx = x - c0

@@ -116,7 +116,7 @@ def far_march(st, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, u0, v0, s_p, 
         if kk < 0 or kk >= nbs[level]:
             return n, raises, 0
         s_c = x + sigma * size / 2.0
-        s_near = x
+        s_near = x + sigma * 0.5     # the bin's first sample (see the reference)
         un = u0 + (s_near - s_p) * ca
         vn = v0 + (s_near - s_p) * sa
         ea, eb = edge_ray(persp, fx, fy, sx, sy, cx, cy, thx, thy, un, vn)

@@ -33,14 +33,11 @@ def sample_sheet(q, persp, u, v):
     h, w = q.shape
     x = u - 0.5
     y = v - 0.5
-    if not (x >= 0.0 and y >= 0.0 and x <= w - 1 and y <= h - 1):
+    tol = 1e-9  # as in the reference: rounding must not push edge samples out
+    if not (x >= -tol and y >= -tol and x <= w - 1 + tol and y <= h - 1 + tol):
         return math.inf
-    c0 = int(math.floor(x))
-    r0 = int(math.floor(y))
-    if c0 > w - 2:
-        c0 = w - 2
-    if r0 > h - 2:
-        r0 = h - 2
+    c0 = min(max(int(math.floor(x)), 0), w - 2)
+    r0 = min(max(int(math.floor(y)), 0), h - 2)
     fx = x - c0
     fy = y - r0
     q00 = q[r0, c0]

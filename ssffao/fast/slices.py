@@ -20,7 +20,8 @@ import numpy as np
 
 from .config import JIT, PARALLEL
 from ..falloff import falloff_eval
-from ..reference.slices import NARROW_SIN, directions, orientation_of  # noqa: F401
+from ..reference.slices import (CLIP_EPS, NARROW_SIN, directions,  # noqa: F401
+                                orientation_of)
 
 __all__ = ["directions", "orientation_of", "slice_weights", "quadrature_levels"]
 
@@ -248,7 +249,7 @@ def raise_interval(st, sa, sb, wa, wb, wv, wt, persp, endpoint, clip, ea, eb, co
                     wall_a, wall_b = ea / le, eb / le
                 else:
                     lam = (ea - q0a) / e0 if e0 != 0.0 else math.nan
-                if lam > 0.0 and lam < 1.0:
+                if lam > CLIP_EPS and lam < 1.0 - CLIP_EPS:
                     q0a, q0b = q0a + lam * e0, q0b + lam * e1
                 xa, xb = q0a - pa, q0b - pb
                 qc = xa * va + xb * vb

@@ -99,11 +99,13 @@ class FarSchedule:
 
 
 def footprint_edge(gbuffer, rec, grid, s_p, sigma: int, s_c, size):
-    """In-plane view ray through the near edge of each sample's footprint (the bin
-    ``[s_c - size/2, s_c + size/2]`` on the receiver's line): its direction ``(a, b)`` at
-    unit depth (perspective) or its point at unit depth (orthographic: ``a`` is what
-    matters), shape ``(n, 2)``."""
-    s_near = s_c - sigma * np.asarray(size, float) / 2
+    """In-plane view ray through the near edge of each sample's footprint (the first
+    sample of the bin ``[s_c - size/2, s_c + size/2]``, half a step inside it, on the
+    receiver's line): its direction ``(a, b)`` at unit depth (perspective) or its point
+    at unit depth (orthographic: ``a`` is what matters), shape ``(n, 2)``."""
+    # the bin's first sample sits half a step inside it; with B0 = 1 the clip is then a
+    # no-op and the far field reduces to the dense estimator
+    s_near = s_c - sigma * (np.asarray(size, float) / 2 - 0.5)
     e = grid.e
     u = rec.u + (s_near - s_p) * e[0]
     v = rec.v + (s_near - s_p) * e[1]

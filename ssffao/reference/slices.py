@@ -86,6 +86,7 @@ __all__ = [
 PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
 NARROW_INTERVAL = 0.05  # radians: raised intervals narrower than this use one node
 NARROW_SIN = float(np.sin(NARROW_INTERVAL))
+CLIP_EPS = 1e-9  # a clip closer than this to either end of the segment is no clip
 
 
 def directions(n: int) -> np.ndarray:
@@ -271,7 +272,7 @@ def _clip_to_footprint(q0, s, edge, kind, perspective):
             lam = -_cross(q0, edge) / _cross(e, edge)
         else:
             lam = (edge[:, 0] - q0[:, 0]) / e[:, 0]
-    clip = (kind == PREV_POINT) & np.isfinite(lam) & (lam > 0) & (lam < 1)
+    clip = (kind == PREV_POINT) & np.isfinite(lam) & (lam > CLIP_EPS) & (lam < 1 - CLIP_EPS)
     out = q0.copy()
     out[clip] = q0[clip] + lam[clip, None] * e[clip]
     return out
