@@ -61,7 +61,9 @@ def main(argv=None):
     ap.add_argument("--cache", default=None)
     ap.add_argument("--out", default="docs/accuracy.md")
     ap.add_argument("--images", default="docs/img/accuracy")
-    ap.add_argument("--image-scene", default="sponza")
+    ap.add_argument("--image-scene", default="courtyard",
+                    help="scene of the error images (procedural by default: the real "
+                         "scenes' licences do not cover committing renderings of them)")
     args = ap.parse_args(argv)
     size = tuple(int(x) for x in args.size.split("x"))
     scenes = args.scenes.split(",") if args.scenes else scene_names()

@@ -351,12 +351,14 @@ def ao(gbuffer, out, method, directions, b0, views, lod, near_radius, far_only, 
 
 
 def _register_optional_commands():
-    """Commands that live in their own modules (imported lazily, so a missing optional
-    dependency only disables that command)."""
+    """Commands that live in their own modules: a missing third-party dependency of one
+    only disables that command; an error of the package itself is raised."""
     for module, name in (("ssffao.cli_bake", "bake"), ("ssffao.cli_bench", "bench")):
         try:
             mod = __import__(module, fromlist=[name])
-        except ImportError:
+        except ModuleNotFoundError as exc:
+            if (exc.name or "ssffao").split(".")[0] == "ssffao":
+                raise
             continue
         main.add_command(getattr(mod, name))
 

@@ -28,6 +28,10 @@ from .camera import Camera
 
 __all__ = ["sample_sheet", "sheet_param", "sheet_mesh"]
 
+#: Slack of the hull test ``1/2 <= u <= W - 1/2`` (pixels): rounding of rotated sweep
+#: and march coordinates (``cos(3 pi / 2) = -1.8e-16``) must not push an edge sample out.
+HULL_TOL = 1e-9
+
 
 def sheet_param(depth, camera: Camera) -> np.ndarray:
     """The quantity that is linear across each sheet triangle in screen space:
@@ -50,8 +54,16 @@ def sample_sheet(depth, camera: Camera, u, v):
         lower:  q = q00 + fx (q01 - q00) + fy (q11 - q01)
         upper:  q = q00 + fy (q10 - q00) + fx (q11 - q10)
 
-    Returns ``inf`` where the triangle has a sky vertex and where ``(u, v)`` lies outside
-    the hull of pixel centres ``[1/2, W - 1/2] x [1/2, H - 1/2]``.
+    A point on a triangle edge (within :data:`HULL_TOL` of a pixel-centre column
+    ``x = c``, row ``y = r`` or main diagonal ``x - y = m``) depends only on the edge's two
+    vertices, which blend to the same value from either triangle; it is on the sheet when
+    both are finite (a boundary edge belongs to the sheet), and a point on a pixel centre
+    when that pixel is. So which triangle a rounding error puts an edge point into cannot
+    matter (a march along ``alpha = 3 pi / 2`` has ``x = c - 1.8e-16 t``), and the sheet
+    is the same for a buffer and its transpose.
+
+    Returns ``inf`` where the (edge's or triangle's) vertices include sky and where
+    ``(u, v)`` lies outside the hull of pixel centres ``[1/2, W - 1/2] x [1/2, H - 1/2]``.
     """
     depth = np.asarray(depth, np.float64)
     h, w = depth.shape
@@ -59,8 +71,13 @@ def sample_sheet(depth, camera: Camera, u, v):
     u, v = np.broadcast_arrays(np.asarray(u, np.float64), np.asarray(v, np.float64))
     x = u - 0.5
     y = v - 0.5
-    tol = 1e-9  # rounding of rotated sweep coordinates must not push edge samples out
+    tol = HULL_TOL
     inside = (x >= -tol) & (x <= w - 1 + tol) & (y >= -tol) & (y <= h - 1 + tol)
+    on_col = np.abs(x - np.round(x)) <= tol         # on a pixel-centre column
+    on_row = np.abs(y - np.round(y)) <= tol         # ... row
+    on_dia = np.abs((x - y) - np.round(x - y)) <= tol   # ... main diagonal
+    x = np.where(on_col, np.round(x), x)            # snap: the same cell for either side
+    y = np.where(on_row, np.round(y), y)
     c0 = np.clip(np.floor(x).astype(np.int64), 0, w - 2)
     r0 = np.clip(np.floor(y).astype(np.int64), 0, h - 2)
     fx = x - c0
@@ -74,7 +91,25 @@ def sample_sheet(depth, camera: Camera, u, v):
         q_lower = q00 + fx * (q01 - q00) + fy * (q11 - q01)
         q_upper = q00 + fy * (q10 - q00) + fx * (q11 - q10)
     sky = np.isinf(d00) | np.isinf(d11) | np.where(lower, np.isinf(d01), np.isinf(d10))
+    # edges and vertices: only their own vertices count
+    right, below = fx > 0.5, fy > 0.5               # the cell side an edge point is on
+    col_a = np.where(right, q01, q00)               # column edge: top and bottom vertex
+    col_b = np.where(right, q11, q10)
+    row_a = np.where(below, q10, q00)               # row edge: left and right vertex
+    row_b = np.where(below, q11, q01)
+    vertex = np.where(below, col_b, col_a)
+    with np.errstate(invalid="ignore"):
+        q_col = (1 - fy) * col_a + fy * col_b
+        q_row = (1 - fx) * row_a + fx * row_b
+        q_dia = (1 - fy) * q00 + fy * q11
+    bad = (lambda q: ~(q > 0) | np.isinf(q))        # sky: 1/d = 0, or d = inf
     qs = np.where(lower, q_lower, q_upper)
+    for on, q_edge, sky_edge in ((on_dia & ~on_col & ~on_row, q_dia, bad(q00) | bad(q11)),
+                                 (on_row & ~on_col, q_row, bad(row_a) | bad(row_b)),
+                                 (on_col & ~on_row, q_col, bad(col_a) | bad(col_b)),
+                                 (on_col & on_row, vertex, bad(vertex))):
+        qs = np.where(on, q_edge, qs)
+        sky = np.where(on, sky_edge, sky)
     with np.errstate(divide="ignore"):
         d = 1.0 / qs if camera.is_perspective else qs
     return np.where(inside & ~sky, d, np.inf)

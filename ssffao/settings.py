@@ -95,8 +95,9 @@ class Settings:
     guard : (int, int) or None
         Override of the G-buffer's guard band ``(gx, gy)``.
     skip_sky, skip_unreachable, skip_converged : bool
-        Work skips of the fast path (SPEC 7): sky receivers, samples beyond the falloff's
-        support, marches that can no longer raise the horizon.
+        Work skips of the fast path (SPEC 7): proxy steps over sky (sky pixels are never
+        receivers), samples, LOD levels and proxy steps beyond the falloff's support,
+        far-field marches that can no longer raise the horizon. None changes the result.
     """
 
     directions: int = 16

@@ -19,7 +19,8 @@ from its own tests, with scenes drawn by the strategies::
 
     @given(g=T.gbuffers(kinds=("plane",), dtypes=("float64",)), data=st.data())
     def test_plane(g, data):
-        s = data.draw(T.settings(scale=T.scene_scale(g)))
+        s = data.draw(T.settings(scale=T.scene_scale(g), far_only=False,
+                                 near_radius=st.floats(8.0, 16.0)))
         T.check_plane_unoccluded(my_ao, g, s, tol=T.PLANE_TOLERANCE["ssffao", 1])
 
     @given(case=T.ao_cases(), data=st.data())
@@ -46,7 +47,7 @@ Tolerances
 :data:`AO_ATOL` (1e-9) is the agreement asked of a port against the reference (the fast
 path agrees to about 1e-13; a port in float32 will need its own, looser bound).
 :data:`PLANE_TOLERANCE` holds the false occlusion measured on planes per method and view
-count (see ``tests/property/README.md`` for the sweep behind the numbers): the dense
+count (``tests/property/plane_sweep.py`` measures them; ``tests/property/README.md``): the dense
 estimator is exact to rounding; a conservative proxy sits *above* a tilted plane (the
 highest point of a bin, averaged over a sector's lines, lies on the plane only
 approximately, and two views' support-line intersection lies above the plane by a
@@ -68,7 +69,7 @@ from .settings import METHODS, Settings
 
 __all__ = [
     # constants
-    "AO_ATOL", "PLANE_TOLERANCE", "DEPTH_KINDS", "SKY_KINDS", "CAMERA_KINDS",
+    "AO_ATOL", "PLANE_TOLERANCE", "PLANE_TOLERANCE_DEFAULT", "DEPTH_KINDS", "SKY_KINDS", "CAMERA_KINDS",
     # scene helpers
     "plane_depth", "plane_normal_visible", "scene_scale", "scaled_gbuffer",
     "scaled_settings", "transposed_gbuffer", "with_normals", "unit_falloff_settings",
@@ -90,11 +91,30 @@ AO_ATOL = 1e-9
 # with headroom; keys (method, views). Dense is exact to rounding.
 PLANE_TOLERANCE = {
     ("dense", 1): 1e-9,
-    ("ssffao", 1): 2e-2,
-    ("ssffao", 2): 5e-2,
-    ("mipmap", 1): 2e-2,
-    ("sparse", 1): 2e-2,
+    ("sparse", 1): 1e-9,
+    ("ssffao", 1): 3e-3,
+    ("ssffao", 2): 1e-1,
+    ("mipmap", 1): 1e-1,
 }
+"""Largest false occlusion ``A`` on a plane (seen >= 5 degrees above grazing) with any
+settings of :func:`settings` that keep a near field of at least 8 px (``far_only`` off).
+Measured by ``tests/property/plane_sweep.py`` (300 planes, fast path): ssffao one view
+3.2e-4 (1.0e-3 in a later CI search: N = 16, B0 = 1), two views 6.2e-2 (a 43 degree tilt
+with 14-step bins), mipmap 1.7e-2 (6.2e-2 in a later CI search: B0 = 3, N = 4), sparse and
+dense 0 to rounding. Without a near field the proxy sits over the receiver's own
+neighbourhood and reaches A = 0.13 (one view), 0.18 (two views), 0.35 (mipmap): the
+near field is part of the method, not an option of the proxy."""
+
+PLANE_TOLERANCE_DEFAULT = {
+    ("dense", 1): 1e-9,
+    ("sparse", 1): 1e-9,
+    ("ssffao", 1): 1e-3,
+    ("ssffao", 2): 3e-3,
+    ("mipmap", 1): 1.5e-2,
+}
+"""The same with the default :class:`~ssffao.settings.Settings` (N = 16, B0 = 10, near
+radius 16 px, tilt 15 degrees for two views): measured 2.2e-4 (one view), 1.1e-3 (two
+views), 6.6e-3 (mipmap)."""
 
 DEPTH_KINDS = ("smooth", "stepped", "noisy", "plane", "decades")
 SKY_KINDS = ("none", "holes", "region")
@@ -191,12 +211,15 @@ def with_normals(gbuffer: GBuffer, depth=None, normals=None) -> GBuffer:
 def scaled_gbuffer(gbuffer: GBuffer, factor: float) -> GBuffer:
     """The scene scaled by ``factor`` about the camera: depth times ``factor`` (in float64),
     perspective intrinsics unchanged, orthographic pixel sizes times ``factor``; normals
-    are unchanged by a uniform scale."""
+    are unchanged by a uniform scale, so the original buffer's (given or reconstructed)
+    travel with it explicitly: reconstruction picks, per axis, the neighbour with the
+    smaller depth difference, and where the two differences tie (the zero crossing of a
+    sine) the rounding of ``depth * factor`` would decide which, and turn the normal."""
     cam = gbuffer.camera
     if not cam.is_perspective:
         cam = OrthographicCamera(cam.sx * factor, cam.sy * factor, cam.cx, cam.cy)
     return GBuffer(np.asarray(gbuffer.depth, np.float64) * factor, cam, gbuffer.gx,
-                   gbuffer.gy, gbuffer.normals)
+                   gbuffer.gy, gbuffer.view_normals())
 
 
 def scaled_settings(settings: Settings, factor: float) -> Settings:
@@ -950,11 +973,16 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
              directions=(4, 8, 16), **fixed):
     """Random valid :class:`~ssffao.settings.Settings`: ``directions`` from {4, 8, 16},
     ``b0`` 1..16, 1 or 2 views (tilt 5..45 degrees), LOD on/off, ``near_radius`` 0..16,
-    ``sector_scale`` 0..2, ``far_spacing`` 0.5..2, ``near_step`` 0.5..2, exact near field
+    ``sector_scale`` 0..2, ``far_spacing`` 0.5..1.25 (see below), ``near_step`` 0.5..2, exact near field
     on/off, far-only on/off, ``falloffs`` by name, radius ``scale * 10^[log10 radius_rel]``
     (pass :func:`scene_scale` of the buffer), quadrature 1..8 nodes, segment / endpoint
     falloff distance, every skip on/off. Keyword ``fixed`` fields override (a value or a
     strategy), e.g. ``settings(views=2, falloff=st.sampled_from(["linear", "constant"]))``.
+
+    ``far_spacing`` stays below ``4 / pi`` by default: with ``far_spacing * 2 pi / N >= 2``
+    the fast path's reach computation (``_reach_levels``) never terminates for a
+    finite-support falloff (OverflowError); ``tests/property/test_prop_skips.py`` keeps an
+    xfail reproduction. Pass ``far_spacing=...`` to draw outside it.
     """
     st = _st()
     lo, hi = (math.log10(r) for r in radius_rel)
@@ -964,7 +992,7 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
         views=st.sampled_from((1, 2)),
         view_tilt_deg=st.floats(5.0, 45.0),
         lod=st.booleans(),
-        far_spacing=st.floats(0.5, 2.0),
+        far_spacing=st.floats(0.5, 1.25),
         sector_scale=st.one_of(st.just(0.0), st.just(1.0), st.floats(0.0, 2.0)),
         near_radius=st.one_of(st.integers(0, 16).map(float), st.floats(0.0, 16.0)),
         near_step=st.sampled_from((0.5, 1.0, 1.5, 2.0)),

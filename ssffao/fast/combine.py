@@ -8,7 +8,9 @@ block).
 
 Skips (SPEC 7), each switchable in :class:`~ssffao.settings.Settings`:
 
-* ``skip_sky``: sky pixels are not receivers (the reference does the same; counted);
+* ``skip_sky``: sky pixels are never receivers (they have no position; the reference
+  does the same, and they are counted), and with the switch on, the proxy samples only the
+  steps of each sweep line that can touch non-sky pixels;
 * ``skip_unreachable``: with a finite-support falloff, the far field of a receiver stops
   at the first bin whose near-edge view ray lies farther than the support from it (no
   occluder on or beyond that ray can be within reach); proxy LOD levels that no such
@@ -16,12 +18,15 @@ Skips (SPEC 7), each switchable in :class:`~ssffao.settings.Settings`:
   whole coarsest bins), are not built.
 
 The run's ``stats`` count receivers, sky pixels, near and far samples, horizon raises, far
-fields stopped by reach, LOD levels and proxy steps built and skipped.
+fields stopped by reach or by convergence, LOD levels and proxy steps built and skipped,
+and the wall time of each stage (``seconds``: setup, proxy generation incl. receiver
+ordering, sampling kernels, slice weights and output).
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numba
@@ -70,7 +75,8 @@ def _direction_kernel(method, q, persp, fx, fy, sx, sy, cx, cy, alpha_j, alpha_k
                       near_radius, b0, far_only,
                       n_lev, ratio, sector_scale, n_dirs, sums, counts, off, nbs, k0s,
                       p_values, p_valid, p_off, p_h, p_w, endpoint, code, radius, table,
-                      support, levels, reach, btab, top_size, top_k0, m_start, m_end, converge, order,
+                      support, levels, reach, btab, top_size, top_k0, m_start, m_end, converge,
+                      q0_line, order,
                       out_total, out_far, stats):
     n = us.shape[0]
     nblk = (n + _BLOCK - 1) // _BLOCK
@@ -83,7 +89,7 @@ def _direction_kernel(method, q, persp, fx, fy, sx, sy, cx, cy, alpha_j, alpha_k
             i = order[o]
             u0, v0 = us[i], vs[i]
             init_state(st, persp, fx, fy, sx, sy, cx, cy, alpha_j, u0, v0, ds[i], nrm[i, 0],
-                       nrm[i, 1], nrm[i, 2], not far_only)
+                       nrm[i, 1], nrm[i, 2], method == M_DENSE or not far_only)
             rx, ry = ray_xy(persp, fx, fy, sx, sy, cx, cy, u0, v0)
             rho0, kappa = rho_kappa(persp, rx, ry, thx, thy)
             s_p = u0 * ca_k + v0 * sa_k
@@ -108,7 +114,7 @@ def _direction_kernel(method, q, persp, fx, fy, sx, sy, cx, cy, alpha_j, alpha_k
                                          sector_scale, n_dirs, sums, counts, off, nbs, k0s,
                                          n_lines, endpoint, code, radius, table, support,
                                          levels, reach, btab, top_size, top_k0, s_end,
-                                         converge)
+                                         converge, line0, q0_line)
             elif method == M_MIPMAP or method == M_SPARSE:
                 nf, r2 = point_far_march(st, q, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca_k,
                                          sa_k, u0, v0, s_p, sigma, x0, n_lev, b0, ratio,
@@ -150,11 +156,46 @@ def _reach_levels(gbuffer, rec, settings, reach):
         r_edge = reach / min(cam.sx, cam.sy)
     r_edge = min(r_edge, math.hypot(h, w) + 1)
     ratio = settings.far_spacing * 2 * math.pi / settings.directions
+    # A sample's level grows while the next bin size still fits its spacing; with
+    # far_spacing * 2 pi / N >= 2 it always fits, so the cap is the levels that exist.
+    top = n_levels(gbuffer.shape, settings.b0) - 1
     level = 0
-    while settings.b0 * 2 ** (level + 1) <= ratio * (r_edge + settings.b0 * 2 ** level):
+    while level < top and settings.b0 * 2 ** (level + 1) <= ratio * (r_edge + settings.b0 * 2 ** level):
         level += 1
     r_screen = r_edge + settings.b0 * 2 ** level + settings.near_radius + settings.b0
     return level, r_screen
+
+
+def _kappa_min_line(camera, grid):
+    """The sweep line whose plane has the smallest ``kappa`` (``q = 0``): the line
+    through the principal point's perpendicular foot."""
+    if not camera.is_perspective:
+        return 0
+    _, i_c = grid.coords(np.array([camera.cx]), np.array([camera.cy]))
+    return int(np.floor(i_c[0])) - grid.line0
+
+
+def _sky_ranges(grid, depth):
+    """Per sweep line, the steps that can touch geometry: the span of the non-sky pixel
+    centres within one line of it, widened by a step (every sheet triangle a step samples
+    has a vertex within one line). Sky-only lines get an empty range."""
+    h, w = depth.shape
+    rows, cols = np.nonzero(np.isfinite(depth))
+    lo = np.full(grid.n_lines, np.iinfo(np.int64).max, np.int64)
+    hi = np.full(grid.n_lines, np.iinfo(np.int64).min, np.int64)
+    if len(rows):
+        s_pix, i_pix = grid.coords(cols + 0.5, rows + 0.5)
+        base = np.floor(i_pix).astype(np.int64) - grid.line0
+        m = np.floor(s_pix).astype(np.int64)
+        for off in (-1, 0, 1):
+            ln = base + off
+            ok = (ln >= 0) & (ln < grid.n_lines)
+            np.minimum.at(lo, ln[ok], m[ok] - 1)
+            np.maximum.at(hi, ln[ok], m[ok] + 2)
+    none = lo > hi
+    lo = np.where(none, 0, np.maximum(lo, grid.m0))
+    hi = np.where(none, 0, np.minimum(hi, grid.m0 + grid.n_steps))
+    return lo, hi
 
 
 def _step_ranges(grid, rec, r_screen, settings, coarsest):
@@ -190,6 +231,8 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     mcode = {"ssffao": M_SSFFAO, "mipmap": M_MIPMAP, "sparse": M_SPARSE, "dense": M_DENSE}[method]
+    clock = {"setup": 0.0, "proxy": 0.0, "sampling": 0.0, "weights": 0.0}
+    t0 = time.perf_counter()
     rec = receivers(gbuffer)
     us, vs, ds, nrm = packed(rec)
     rows = np.ascontiguousarray(rec.rows, np.int64)
@@ -203,7 +246,9 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     code, radius, table, support = f.kernel_args
     levels = quadrature_levels(settings.quadrature)
     endpoint = settings.falloff_distance == "endpoint"
-    reach = support if (settings.skip_unreachable and f.finite_support) else math.inf
+    # two-view end points can sit beside their bins, so only one view gets reach skips
+    reach = (support if (settings.skip_unreachable and f.finite_support and settings.views == 1)
+             else math.inf)
     levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
     max_level, r_screen = _reach_levels(gbuffer, rec, settings, reach) if len(rec) else (None, math.inf)
     n_lev = levels_all if max_level is None else min(levels_all, max_level + 1)
@@ -221,13 +266,21 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         pv, pvalid, poff, ph, pw = np.zeros(1), np.zeros(1, bool), empty_l, empty_l, empty_l
     steps_built = 0
     steps_total = 0
+    clock["setup"] += time.perf_counter() - t0
     for k in range(n // 2):
+        t0 = time.perf_counter()
         alpha_k = directions(n)[k]
         grid = sweep_grid(gbuffer.shape, alpha_k)
         if method == "ssffao":
             m_range = None
             if max_level is not None:
                 m_range = _step_ranges(grid, rec, r_screen, settings, n_lev - 1)
+            if settings.skip_sky:
+                lo, hi = _sky_ranges(grid, gbuffer.depth)
+                if m_range is not None:
+                    lo, hi = np.maximum(lo, m_range[0]), np.minimum(hi, m_range[1])
+                m_range = (lo, hi)
+            if m_range is not None:
                 steps_built += int(np.maximum(m_range[1] - m_range[0], 0).sum())
             else:
                 steps_built += grid.n_lines * grid.n_steps
@@ -250,6 +303,8 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         _, i_p = grid.coords(rec.u, rec.v)
         line_of = (np.floor(i_p).astype(np.int64) - grid.line0).astype(np.int32)
         order = np.ascontiguousarray(np.argsort(line_of, kind="stable"), dtype=np.int64)
+        clock["proxy"] += time.perf_counter() - t0
+        t0 = time.perf_counter()
         for j in (k, k + n // 2):
             _, sigma = orientation_of(j, n)
             alpha_j = directions(n)[j]
@@ -264,17 +319,22 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                               sums, counts, off, nbs, k0s, pv, pvalid, poff, ph, pw, endpoint,
                               code, radius, table, float(support), levels, reach, btab,
                               top_size, top_k0, grid.m0, grid.m0 + grid.n_steps,
-                              settings.skip_converged and method == "ssffao", order,
+                              settings.skip_converged and method == "ssffao",
+                              _kappa_min_line(gbuffer.camera, grid), order,
                               total[j], far[j], stats)
+        clock["sampling"] += time.perf_counter() - t0
+    t0 = time.perf_counter()
     weights = slice_weights(gbuffer.camera, rec.u, rec.v, n)
     from ..reference.slices import obscurance
     a = rec.scatter(obscurance(total, weights), gbuffer)
     a_far = rec.scatter(obscurance(far, weights), gbuffer)
     sky = ~np.isfinite(gbuffer.depth[gbuffer.inner])
+    clock["weights"] += time.perf_counter() - t0
     out = {name: int(stats[:, i].sum()) for i, name in enumerate(_STAT_NAMES)}
     out.update(receivers=len(rec), sky_pixels_skipped=int(sky.sum()),
                lod_levels_built=int(n_lev if method == "ssffao" else 0),
                lod_levels_skipped=int(levels_all - n_lev) if method == "ssffao" else 0,
                proxy_steps_built=steps_built,
-               proxy_steps_skipped=steps_total - steps_built)
+               proxy_steps_skipped=steps_total - steps_built,
+               seconds={k: round(v, 4) for k, v in clock.items()})
     return ObscuranceResult(a, a_far, sky, out)

@@ -10,10 +10,10 @@ import numba
 from .config import JIT
 from .proxy import sector_average_packed, window_box
 from .schedule import half_width, next_level
-from .slices import (ST_COT, ST_PA, ST_PB, ST_TA, ST_TB, ST_VA, ST_VB, horizon_sample,
-                     ray_xy, rho_kappa)
+from .slices import (PREV_POINT, ST_COT, ST_KIND, ST_PA, ST_PB, ST_QA, ST_QB, ST_TA, ST_TB,
+                     ST_VA, ST_VB, horizon_sample, ray_xy, rho_kappa)
 
-__all__ = ["far_march", "edge_ray", "out_of_reach", "cannot_rise"]
+__all__ = ["far_march", "edge_ray", "out_of_reach", "window_out_of_reach", "cannot_rise"]
 
 _JIT = JIT
 
@@ -30,9 +30,9 @@ def edge_ray(persp, fx, fy, sx, sy, cx, cy, thx, thy, u, v):
 
 @numba.njit(inline="always", **_JIT)
 def out_of_reach(persp, pa, pb, ea, eb, support):
-    """True when every point on or beyond the view ray ``(ea, eb)`` (the next footprint's
-    near edge) is farther than ``support`` from the receiver ``(pa, pb)``: the
-    perpendicular distance to the ray (perspective: through the origin) exceeds it."""
+    """True when every point on or beyond the view ray ``(ea, eb)`` is farther than
+    ``support`` from the receiver ``(pa, pb)``: the ray (perspective: through the origin
+    with direction ``(ea, eb)``; orthographic: the line ``a = ea``) passes farther away."""
     if persp:
         ln = math.sqrt(ea * ea + eb * eb)
         along = (pa * ea + pb * eb) / ln
@@ -43,6 +43,41 @@ def out_of_reach(persp, pa, pb, ea, eb, support):
     else:
         dist = abs(ea - pa)
     return dist >= support
+
+
+@numba.njit(inline="always", **_JIT)
+def window_out_of_reach(persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, pa, pb, qa, qb,
+                        q_is_point, s_near, line0, line, h, n_lines, q0_line, support):
+    """True when no sector average from ``s_near`` on can be within ``support``: every
+    line of the widest window ``line -+ h`` keeps its points beyond its own view ray at
+    ``s_near``, so all of them lie beyond the ray of the smallest angle ``atan2(a, b)``
+    among those lines' rays -- found at a window end or at the line ``q0_line`` where
+    ``kappa`` is smallest. The previous sample ``Q`` must lie beyond that ray too: the
+    next raised interval's segment starts there. (``(ca, sa)``: the orientation's screen
+    direction.)"""
+    lo = max(0, line - h)
+    hi = min(n_lines - 1, line + h)
+    best_a, best_b = 0.0, 1.0
+    best = math.inf
+    for cand in (lo, hi, min(max(q0_line, lo), hi)):
+        i_off = line0 + cand + 0.5
+        u = s_near * ca - i_off * sa
+        v = s_near * sa + i_off * ca
+        ea, eb = edge_ray(persp, fx, fy, sx, sy, cx, cy, thx, thy, u, v)
+        ang = math.atan2(ea, eb) if persp else ea
+        if ang < best:
+            best, best_a, best_b = ang, ea, eb
+    if persp:
+        if math.atan2(pa, pb) >= best:
+            return False
+        if q_is_point and math.atan2(qa, qb) < best:
+            return False
+    else:
+        if pa >= best_a:
+            return False
+        if q_is_point and qa < best_a:
+            return False
+    return out_of_reach(persp, pa, pb, best_a, best_b, support)
 
 
 @numba.njit(inline="always", **_JIT)
@@ -62,7 +97,9 @@ def cannot_rise(st, btab, top_size, top_k0, sigma, x, line, n_lines, s_p, s_end,
         sense = 1
     if k < 0 or k >= nb_top:
         return True
-    h = half_width(abs(s_end - s_p), sector_scale, n_dirs)
+    # the widest window: a sector is as wide as the distance to its bin's centre, which
+    # lies at most half a (coarsest) bin beyond the line's end
+    h = half_width(abs(s_end - s_p) + top_size, sector_scale, n_dirs)
     lo = max(0, line - h)
     hi = min(n_lines - 1, line + h)
     if lo > hi:
@@ -85,7 +122,7 @@ def cannot_rise(st, btab, top_size, top_k0, sigma, x, line, n_lines, s_p, s_end,
 def far_march(st, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, u0, v0, s_p, line, sigma,
               x, n_levels, b0, ratio, sector_scale, n_dirs, sums, counts, off, nbs, k0s,
               n_lines, endpoint, code, radius, table, support, levels, reach, btab, top_size,
-              top_k0, s_end, converge):
+              top_k0, s_end, converge, line0, q0_line):
     """March the proxy from boundary ``x``. Returns ``(samples, raises, stop)`` with
     ``stop`` 1 when the far field stopped because nothing ahead was within ``reach``,
     2 when nothing ahead could raise the horizon (``converge``), else 0.
@@ -120,7 +157,11 @@ def far_march(st, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, u0, v0, s_p, 
         un = u0 + (s_near - s_p) * ca
         vn = v0 + (s_near - s_p) * sa
         ea, eb = edge_ray(persp, fx, fy, sx, sy, cx, cy, thx, thy, un, vn)
-        if reach < math.inf and out_of_reach(persp, st[ST_PA], st[ST_PB], ea, eb, reach):
+        if reach < math.inf and window_out_of_reach(
+                persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, st[ST_PA], st[ST_PB],
+                st[ST_QA], st[ST_QB], st[ST_KIND] == PREV_POINT, s_near, line0, line,
+                half_width(abs(s_end - s_p) + (b0 << (n_levels - 1)), sector_scale, n_dirs),
+                n_lines, q0_line, reach):
             return n, raises, 1
         r = abs(s_c - s_p)
         h = half_width(r, sector_scale, n_dirs)

@@ -17,12 +17,16 @@ import numba
 import numpy as np
 
 from .config import JIT
+from ..geometry import HULL_TOL
 from ..reference.dense import march_stencil  # noqa: F401 (the stencil is shared)
 from .sheet import sample_sheet
 from .slices import (PREV_POINT, PREV_SKIRT, ST_COT, ST_KIND, ST_PA, ST_PB, ST_QA, ST_QB,
                      ST_TA, ST_TB, ST_VA, ST_VB, plane_point, raise_interval)
 
 __all__ = ["march_stencil", "march"]
+
+#: lowest on-buffer screen coordinate of a sample: the pixel-centre hull, with slack
+LO = 0.5 - HULL_TOL
 
 
 @numba.njit(inline="always", **JIT)
@@ -47,13 +51,16 @@ def march(st, q, persp, row, col, u0, v0, ca, sa, rho0, drho, kappa, dists, dr, 
             break
         u = u0 + t * ca
         v = v0 + t * sa
-        if not (u >= 0.5 and v >= 0.5 and u <= w - 0.5 and v <= h - 0.5):
+        if not (u >= LO and v >= LO and u <= w - LO and v <= h - LO):
             break
         n += 1
         r_a, c_a = row + dr[i, 0], col + dc[i, 0]
+        r_b, c_b = row + dr[i, 1], col + dc[i, 1]
         r_c, c_c = row + dr[i, 2], col + dc[i, 2]
-        if r_a >= 0 and c_a >= 0 and r_c < h and c_c < w:
-            q1, q2, q3 = q[r_a, c_a], q[row + dr[i, 1], col + dc[i, 1]], q[r_c, c_c]
+        # every vertex: an edge stencil repeats its first vertex as the third
+        if (min(r_a, r_b, r_c) >= 0 and min(c_a, c_b, c_c) >= 0 and max(r_a, r_b, r_c) < h
+                and max(c_a, c_b, c_c) < w):
+            q1, q2, q3 = q[r_a, c_a], q[r_b, c_b], q[r_c, c_c]
             if not (q1 > 0.0 and q2 > 0.0 and q3 > 0.0):
                 kind = PREV_SKIRT
                 continue

@@ -13,6 +13,7 @@ import numba
 import numpy as np
 
 from .config import JIT
+from ..geometry import HULL_TOL
 
 __all__ = ["sheet_param", "sample_sheet"]
 
@@ -33,21 +34,52 @@ def sample_sheet(q, persp, u, v):
     h, w = q.shape
     x = u - 0.5
     y = v - 0.5
-    tol = 1e-9  # as in the reference: rounding must not push edge samples out
+    tol = HULL_TOL
     if not (x >= -tol and y >= -tol and x <= w - 1 + tol and y <= h - 1 + tol):
         return math.inf
+    on_col = abs(x - round(x)) <= tol          # as in the reference: an edge point
+    on_row = abs(y - round(y)) <= tol          # depends on the edge's own vertices only
+    on_dia = abs((x - y) - round(x - y)) <= tol
+    if on_col:
+        x = float(round(x))
+    if on_row:
+        y = float(round(y))
     c0 = min(max(int(math.floor(x)), 0), w - 2)
     r0 = min(max(int(math.floor(y)), 0), h - 2)
     fx = x - c0
     fy = y - r0
-    q00 = q[r0, c0]
-    q11 = q[r0 + 1, c0 + 1]
-    if fx >= fy:
+    if on_col or on_row:
+        ca = c0 + 1 if fx > 0.5 else c0        # the column / row the point is on
+        ra = r0 + 1 if fy > 0.5 else r0
+        if on_col and on_row:
+            qs = q[ra, ca]
+            if not (qs > 0.0):
+                return math.inf
+        elif on_col:
+            qa, qb = q[r0, ca], q[r0 + 1, ca]
+            if not (qa > 0.0 and qb > 0.0):
+                return math.inf
+            qs = (1.0 - fy) * qa + fy * qb
+        else:
+            qa, qb = q[ra, c0], q[ra, c0 + 1]
+            if not (qa > 0.0 and qb > 0.0):
+                return math.inf
+            qs = (1.0 - fx) * qa + fx * qb
+    elif on_dia:
+        qa, qb = q[r0, c0], q[r0 + 1, c0 + 1]
+        if not (qa > 0.0 and qb > 0.0):
+            return math.inf
+        qs = (1.0 - fy) * qa + fy * qb
+    elif fx >= fy:
+        q00 = q[r0, c0]
+        q11 = q[r0 + 1, c0 + 1]
         q01 = q[r0, c0 + 1]
         if not (q00 > 0.0 and q01 > 0.0 and q11 > 0.0):
             return math.inf
         qs = q00 + fx * (q01 - q00) + fy * (q11 - q01)
     else:
+        q00 = q[r0, c0]
+        q11 = q[r0 + 1, c0 + 1]
         q10 = q[r0 + 1, c0]
         if not (q00 > 0.0 and q10 > 0.0 and q11 > 0.0):
             return math.inf

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import sample_sheet, sheet_param
+from ..geometry import HULL_TOL, sample_sheet, sheet_param
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .receivers import Receivers, receivers
@@ -82,9 +82,11 @@ def march_stencil(alpha: float, dists, kinds):
 
     A receiver sits on a pixel centre, so the ``k``-th sample has the same offset within
     the grid of pixel centres for every receiver of a direction. A sample on a triangle
-    edge blends the edge's two vertices (the third entry repeats the first with weight 0)
-    and is valid when both are: the sheet's boundary edges belong to the sheet, and the
-    choice between the two triangles sharing the edge cannot depend on rounding. Other
+    edge (by its kind, or within :data:`~ssffao.geometry.HULL_TOL` of one) blends the
+    edge's two vertices (the third entry repeats the first with weight 0) and is valid
+    when both are: the sheet's boundary edges belong to the sheet, and the choice between
+    the two triangles sharing the edge cannot depend on rounding. A sample on a pixel
+    centre reads that vertex alone. Other
     samples use their triangle (lower ``fx >= fy``: ``(r0, c0), (r0, c0+1), (r0+1, c0+1)``
     with weights ``1-fx, fx-fy, fy``; upper: ``(r0, c0), (r0+1, c0), (r0+1, c0+1)`` with
     ``1-fy, fy-fx, fx``), as :func:`ssffao.geometry.sample_sheet` does."""
@@ -106,19 +108,24 @@ def march_stencil(alpha: float, dists, kinds):
     wgt[:, 0] = np.where(lower, 1 - fx, 1 - fy)
     wgt[:, 1] = np.where(lower, fx - fy, fy - fx)
     wgt[:, 2] = np.where(lower, fy, fx)
-    # samples on edges: the two end points of the edge
-    col = kinds == EDGE_COLUMN          # x is an integer: edge (r0, xc) - (r0 + 1, xc)
-    xc = np.round(x)
-    row = kinds == EDGE_ROW             # y is an integer: edge (yr, c0) - (yr, c0 + 1)
-    yr = np.round(y)
-    dia = kinds == EDGE_DIAGONAL        # x - y is an integer: edge (r0, c0) - (r0+1, c0+1)
-    m = np.round(x - y)
+    # samples on edges (by kind, or within HULL_TOL of one): the edge's two end points;
+    # on a pixel centre (a lattice point): that vertex alone
+    xc, yr, m = np.round(x), np.round(y), np.round(x - y)
+    on_col = (kinds == EDGE_COLUMN) | (np.abs(x - xc) <= HULL_TOL)
+    on_row = (kinds == EDGE_ROW) | (np.abs(y - yr) <= HULL_TOL)
+    on_dia = (kinds == EDGE_DIAGONAL) | (np.abs(x - y - m) <= HULL_TOL)
+    vertex = on_col & on_row
+    col = on_col & ~vertex              # x is an integer: edge (r0, xc) - (r0 + 1, xc)
+    row = on_row & ~vertex              # y is an integer: edge (yr, c0) - (yr, c0 + 1)
+    dia = on_dia & ~on_col & ~on_row    # x - y is an integer: edge (r0, c0) - (r0+1, c0+1)
     rd = np.floor(y)
     fd = y - rd
+    zero = np.zeros_like(fx)
     for sel, (ra, ca, rb, cb, f) in (
             (col, (r0, xc, r0 + 1, xc, fy)),
             (row, (yr, c0, yr, c0 + 1, fx)),
-            (dia, (rd, rd + m, rd + 1, rd + m + 1, fd))):
+            (dia, (rd, rd + m, rd + 1, rd + m + 1, fd)),
+            (vertex, (yr, xc, yr, xc, zero))):
         dr[sel, 0], dc[sel, 0] = ra[sel], ca[sel]
         dr[sel, 1], dc[sel, 1] = rb[sel], cb[sel]
         dr[sel, 2], dc[sel, 2] = ra[sel], ca[sel]
@@ -170,7 +177,8 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
     for i, dist in enumerate(dists):
         uk = rec.u + dist * e[0]
         vk = rec.v + dist * e[1]
-        on = (uk >= 0.5) & (uk <= w - 0.5) & (vk >= 0.5) & (vk <= h - 0.5)
+        lo = 0.5 - HULL_TOL
+        on = (uk >= lo) & (uk <= w - lo) & (vk >= lo) & (vk <= h - lo)
         active = on & (dist < limit)
         if not active.any():
             if dist > settings.near_radius:

@@ -26,6 +26,7 @@ import math
 
 import numpy as np
 
+from ..geometry import HULL_TOL
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .proxy import sweep_grid, n_levels
@@ -100,7 +101,8 @@ def point_far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonStat
         active, _, _, s_c, _, size = sched.step()
         u = rec.u + (s_c - s_p) * e[0]
         v = rec.v + (s_c - s_p) * e[1]
-        off = (u < 0.5) | (u > w - 0.5) | (v < 0.5) | (v > h - 0.5)
+        lo = 0.5 - HULL_TOL
+        off = (u < lo) | (u > w - lo) | (v < lo) | (v > h - lo)
         sched.stop(off & active)
         act = active & ~off
         d = read_depth(u, v, size)

@@ -1,0 +1,124 @@
+"""The ``ssffao bake`` command: AO for many frames (see :mod:`ssffao.bake`)."""
+
+from __future__ import annotations
+
+import time
+
+import click
+
+# ``ssffao.cli`` registers this module's ``bake`` when it is imported. If this module is
+# imported first, the import of ``ssffao.cli`` below runs that registration while this
+# module is still half-initialised: this placeholder is what it finds, and the real
+# command replaces it at the end of the module.
+bake = click.Command("bake", help="(loading)")
+
+from .cli import SsffaoError, _size, _triple, ao_options, main  # noqa: E402
+
+
+def _bake_settings(directions, b0, views, lod, near_radius, far_only, falloff, radius):
+    from .settings import Settings
+    try:
+        return Settings(directions=directions, b0=b0, views=views, lod=lod,
+                        near_radius=near_radius, far_only=far_only, falloff=falloff,
+                        radius=1.0 if radius is None else radius)
+    except (TypeError, ValueError) as exc:
+        raise SsffaoError(str(exc)) from None
+
+
+def _orbit(frames, radius, height, start, target, up, vfov):
+    given = {"--orbit-radius": radius, "--orbit-height": height, "--orbit-start": start,
+             "--target": target}
+    if frames is None:
+        extra = [k for k, v in given.items() if v is not None]
+        if extra:
+            raise click.UsageError(f"{', '.join(extra)} need --orbit-frames")
+        return None
+    orbit = {"frames": frames, "radius": radius, "height": height, "start_deg": start,
+             "target": target, "vfov_deg": vfov, "up": up}
+    return {k: v for k, v in orbit.items() if v is not None}
+
+
+@click.command("bake")
+@click.argument("inputs", nargs=-1, required=True)
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True,
+              help="Output folder: <frame>.npy|.exr, <frame>.png, <frame>.json and "
+                   "manifest.jsonl.")
+@click.option("--camera", type=click.Path(dir_okay=False), default=None,
+              help="Camera JSON of the depth images, or a camera path for a mesh (a JSON "
+                   "list of {eye, target, up?, vfov_deg?} or {\"orbit\": {...}}).")
+@click.option("--resume", is_flag=True,
+              help="Skip frames already finished with the same settings.")
+@click.option("--dask-scheduler", "scheduler", metavar="ADDR", default=None,
+              help="Run one Dask task per frame on this scheduler (tcp://host:8786); the "
+                   "output folder must be shared storage.")
+@click.option("--orbit-frames", type=click.IntRange(1), default=None,
+              help="Orbit the mesh with this many frames.")
+@click.option("--orbit-radius", type=float, default=None,
+              help="Orbit radius (default for scene:NAME: its own camera's).")
+@click.option("--orbit-height", type=float, default=None,
+              help="Eye height above the target (default 0, or the scene camera's).")
+@click.option("--orbit-start", type=float, default=None,
+              help="Angle of frame 0, degrees (default 0, or the scene camera's).")
+@click.option("--target", callback=_triple("--target"), default=None,
+              help="Orbit target X,Y,Z (default for scene:NAME: its own).")
+@click.option("--up", callback=_triple("--up"), default=None, help="Up vector (0,1,0).")
+@click.option("--vfov", type=float, default=None,
+              help="Vertical field of view of orbit frames and of path cameras without "
+                   "one (default 60, or the scene's).")
+@click.option("--size", callback=_size, default="320x180", show_default=True,
+              help="Inner size WxH of mesh frames.")
+@click.option("--guard", type=click.FloatRange(0, 1), default=0.1, show_default=True,
+              help="Guard band of mesh frames per side, as a fraction of the inner size.")
+@click.option("--format", "fmt", type=click.Choice(["npy", "exr"]), default="npy",
+              show_default=True, help="Format of the float AO files.")
+@click.option("--threads", type=click.IntRange(1), default=None,
+              help="Numba threads per frame (default: all cores).")
+@click.option("--progress/--no-progress", default=True, show_default=True)
+@ao_options
+def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
+         orbit_height, orbit_start, target, up, vfov, size, guard, fmt, threads, progress,
+         method, directions, b0, views, lod, near_radius, far_only, falloff, radius, impl):
+    """Bake AO for many frames: G-buffer .npz files, depth images with a camera JSON,
+    folders and globs of them, or a mesh (files, scene:NAME or shared:NAME) along a
+    camera path or orbit.
+
+    Exit status 0 when every frame is done or skipped, 1 when any failed (the manifest
+    has its error).
+    """
+    from . import bake as bk
+    settings = _bake_settings(directions, b0, views, lod, near_radius, far_only, falloff,
+                              radius)
+    orbit = _orbit(orbit_frames, orbit_radius, orbit_height, orbit_start, target, up, vfov)
+    if vfov is not None and not 0 < vfov < 180:
+        raise click.BadParameter("--vfov must be between 0 and 180 degrees")
+    view_defaults = {k: v for k, v in (("vfov_deg", vfov), ("up", up)) if v is not None}
+    if radius is None:
+        click.echo("note: no --radius given; each frame uses the radius stored with its "
+                   "G-buffer or scene, else a quarter of its median depth (the manifest "
+                   "records it)", err=True)
+    t0 = time.perf_counter()
+    try:
+        rows = bk.bake(inputs, out_dir, settings=settings, method=method, impl=impl,
+                       resume=resume, scheduler=scheduler, progress=progress, camera=camera,
+                       orbit=orbit, view_defaults=view_defaults, size=size, guard=guard,
+                       fmt=fmt, auto_radius=radius is None, threads=threads)
+    except KeyboardInterrupt:
+        click.echo(f"interrupted; finished frames are in {out_dir}/{bk.MANIFEST_NAME}: "
+                   "rerun with --resume to go on", err=True)
+        raise SystemExit(130) from None
+    except (ValueError, TypeError, OSError, ImportError) as exc:
+        raise SsffaoError(str(exc)) from None
+    elapsed = time.perf_counter() - t0
+    counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "skipped", "failed")}
+    for r in rows:
+        if r["status"] == "failed":
+            click.echo(f"failed: {r['frame']}: {r['error']}", err=True)
+    rate = counts["ok"] / (elapsed / 60) if elapsed > 0 else 0.0
+    click.echo(f"baked {len(rows)} frames into {out_dir}: {counts['ok']} done, "
+               f"{counts['skipped']} skipped, {counts['failed']} failed in {elapsed:.1f} s "
+               f"({rate:.1f} frames/min)")
+    if counts["failed"]:
+        raise SystemExit(1)
+
+
+main.add_command(bake)

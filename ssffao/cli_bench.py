@@ -1,0 +1,55 @@
+"""``ssffao bench``: accuracy per millisecond of every method (see :mod:`ssffao.bench`).
+
+Registered by :func:`ssffao.cli._register_optional_commands`.
+"""
+
+from __future__ import annotations
+
+import click
+
+__all__ = ["bench"]
+
+
+@click.command("bench")
+@click.option("--quick/--full", "quick", default=True, show_default=True,
+              help="Quick: procedural scenes at 320x180, six methods, 2 repeats, a "
+                   "512-ray ground truth (a few minutes on two cores). Full: the whole "
+                   "grid on the real scenes at 1280x720 and 1920x1080 (days on two cores).")
+@click.option("--out", type=click.Path(file_okay=False), default="ssffao-bench",
+              show_default=True, help="Output folder.")
+@click.option("--scenes", default=None,
+              help="Comma-separated scene names, or 'all' for every scene found "
+                   "(default: the mode's).")
+@click.option("--sizes", default=None, help="Inner sizes WxH[,WxH...] (default: the mode's).")
+@click.option("--falloffs", default=None, help="Comma-separated falloff names.")
+@click.option("--methods", default=None,
+              help="Comma-separated method names of the full grid; 'ours N=16*' takes "
+                   "every name starting so (see --list-methods).")
+@click.option("--repeats", type=click.IntRange(0), default=None,
+              help="Timed runs per method after the warm-up (the median is reported); 0 times the warm-up run itself.")
+@click.option("--truth-rays", type=click.IntRange(1), default=None,
+              help="Rays per receiver and seed of the ground truth.")
+@click.option("--cache", type=click.Path(file_okay=False), default=None,
+              help="Cache of G-buffers and references (default: $SSFFAO_CACHE or "
+                   "~/.cache/ssffao).")
+@click.option("--scaling/--no-scaling", default=True, show_default=True,
+              help="Run the scaling checks (radius, resolution, threads, skips).")
+@click.option("--list-methods", is_flag=True, help="Print the method grid and exit.")
+def bench(quick, out, scenes, sizes, falloffs, methods, repeats, truth_rays, cache, scaling,
+          list_methods):
+    """Time every method against its error; write tables, a CSV and plots to --out."""
+    from .bench import FULL_METHODS, QUICK_METHODS, config_from_options, run_benchmark
+    if list_methods:
+        quick_names = {m.name for m in QUICK_METHODS}
+        for m in FULL_METHODS:
+            click.echo(f"{m.name}{'  (quick)' if m.name in quick_names else ''}")
+        return
+    try:
+        config = config_from_options("quick" if quick else "full", scenes=scenes, sizes=sizes,
+                                     falloffs=falloffs, methods=methods, repeats=repeats,
+                                     cache=cache, scaling=scaling, truth_rays=truth_rays)
+    except (TypeError, ValueError) as exc:
+        raise click.ClickException(str(exc)) from None
+    result = run_benchmark(config, out, log=lambda line: click.echo(line))
+    click.echo(f"tables: {out}/results.md, {out}/results.csv ({len(result.rows)} rows, "
+               f"{result.seconds / 60:.1f} min)")

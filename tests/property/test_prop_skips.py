@@ -1,0 +1,74 @@
+"""The fast path's work skips (SPEC 7) never change the result.
+
+``skip_sky`` (no proxy steps over sky spans), ``skip_unreachable`` (a finite-support
+falloff stops the far field where nothing can be within reach, and the LOD levels and
+sweep segments no sample reaches are not built) and ``skip_converged`` (a march stops
+when no end point ahead can raise the horizon, by a bound from the coarse levels) are
+each a proof that the skipped work cannot change the horizon, so skips on and off must
+agree to rounding: ``1e-12`` absolute here (A is in [0, 1]; measured differences are 0).
+
+Buffers are drawn with sky and with finite-support falloffs more often than the general
+strategies do, so that the skips actually fire; :func:`test_skips_fire` checks that they
+do on a scene built for it.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from ssffao import testing as T
+from ssffao.camera import PerspectiveCamera
+from ssffao.fast.combine import ambient_obscurance
+from ssffao.gbuffer import GBuffer
+from ssffao.settings import Settings
+
+TOL = 1e-12
+SKIPS = ("skip_sky", "skip_unreachable", "skip_converged")
+FINITE = ("constant", "linear", "smoothstep")
+
+
+@pytest.mark.parametrize("method", ["ssffao", "mipmap", "sparse", "dense"])
+@given(data=st.data())
+def test_skips_on_equal_skips_off(method, data):
+    g = data.draw(T.gbuffers(inner=(12, 40)))
+    falloffs = st.sampled_from(FINITE + ("rational",))
+    s = data.draw(T.settings(scale=T.scene_scale(g), radius_rel=(0.01, 1.0),
+                             falloff=falloffs))
+    on = ambient_obscurance(g, s.replace(**{k: True for k in SKIPS}), method=method)
+    off = ambient_obscurance(g, s.replace(**{k: False for k in SKIPS}), method=method)
+    T.check_close(on.obscurance, off.obscurance, atol=TOL, what=f"{method} skips on vs off")
+
+
+def _sky_scene():
+    """A floor under a sky with a few boxes: half the buffer is sky, the radius is short."""
+    h, w = 48, 64
+    cam = PerspectiveCamera.from_fov(60.0, w, h)
+    rows = np.arange(h)[:, None] + 0.5
+    y = (rows - cam.cy) / cam.fy                     # floor 1 below the eye
+    depth = np.where(y > 0.02, 1.0 / np.maximum(y, 1e-9), np.inf) * np.ones((1, w))
+    depth[30:40, 10:20] *= 0.8
+    depth[34:44, 40:52] *= 0.7
+    return GBuffer(depth, cam)
+
+
+def test_skips_fire():
+    g = _sky_scene()
+    s = Settings(directions=8, falloff="linear", radius=0.5, near_radius=4)
+    on = ambient_obscurance(g, s, method="ssffao")
+    off = ambient_obscurance(g, s.replace(skip_sky=False, skip_unreachable=False,
+                                          skip_converged=False), method="ssffao")
+    np.testing.assert_array_equal(on.obscurance, off.obscurance)
+    st_on, st_off = on.stats, off.stats
+    assert st_on["proxy_steps_built"] < st_off["proxy_steps_built"]
+    assert st_on["stopped_by_reach"] > 0
+    assert st_on["far_samples"] < st_off["far_samples"]
+
+
+def test_wide_far_spacing_with_finite_falloff():
+    """``far_spacing * 2 pi / N >= 2``: every bin size fits the spacing at once; the
+    reach bound caps the level at the levels that exist (once an endless loop)."""
+    g = _sky_scene()
+    s = Settings(directions=4, far_spacing=2.0, falloff="constant", radius=0.5)
+    on = ambient_obscurance(g, s, method="ssffao")
+    off = ambient_obscurance(g, s.replace(skip_unreachable=False), method="ssffao")
+    np.testing.assert_array_equal(on.obscurance, off.obscurance)

@@ -1,0 +1,377 @@
+"""Batch baking (ssffao.bake, `ssffao bake`) on tiny frames: failures, resume, meshes,
+Dask against local."""
+
+import json
+import sys
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from ssffao import Settings
+from ssffao import bake as bk
+from ssffao.cli import main
+from ssffao.gbuffer import save_gbuffer
+from ssffao.io import load_ao, read_ao_png, write_camera_json, write_pfm
+
+SIZE, GUARD = (32, 18), (4, 2)
+SETTINGS = Settings(directions=8, radius=3.0)
+
+# Byte-identity checks run on the NumPy reference and on the fast path (both deterministic).
+IMPLS = ["reference", "fast"]
+
+
+@pytest.fixture(autouse=True)
+def one_numba_thread():
+    """Tiny frames: one thread is faster than several on a busy machine (and the Dask
+    test compares against other thread counts on purpose)."""
+    import numba
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(old)
+
+
+@pytest.fixture(scope="module")
+def gbuffers():
+    """Tiny G-buffers of the courtyard along an orbit (rendered once)."""
+    frames = bk.discover_frames(["scene:courtyard"], orbit={"frames": 50}, size=SIZE,
+                                guard=GUARD)
+    return [f.load() for f in frames]
+
+
+def write_gbuffers(folder, gbuffers, n, prefix="f"):
+    folder.mkdir(parents=True, exist_ok=True)
+    for i, g in enumerate(gbuffers[:n]):
+        save_gbuffer(folder / f"{prefix}_{i:03d}.npz", g)
+    return folder
+
+
+def run_cli(*args):
+    return CliRunner().invoke(main, ["bake", *map(str, args)], catch_exceptions=False)
+
+
+def rows_by_frame(out):
+    rows = bk.read_manifest(out / bk.MANIFEST_NAME)
+    return rows, {r["frame"]: r for r in rows}
+
+
+def npy_bytes(out):
+    return {p.name: p.read_bytes() for p in sorted(out.glob("*.npy"))}
+
+
+# -- failures ---------------------------------------------------------------------------
+
+def test_batch_with_failures_keeps_outputs_and_reports_errors(tmp_path, gbuffers):
+    src = write_gbuffers(tmp_path / "in", gbuffers, 48)
+    (src / "f_010.npz").write_bytes(b"PK\x03\x04 this is no zip file")
+    g = gbuffers[20]
+    bad = g.to_npz_dict()
+    bad["depth"] = bad["depth"].copy()
+    bad["depth"][5, 7] = np.nan
+    np.savez(src / "f_020.npz", **bad)
+    bad = gbuffers[30].to_npz_dict()
+    bad["normals"] = bad["normals"][:-1]
+    np.savez(src / "f_030.npz", **bad)
+    # two depth images with their camera: one matches it, one has the wrong size
+    depth = tmp_path / "depth"
+    depth.mkdir()
+    g = gbuffers[40]
+    write_camera_json(depth / "camera.json", g.camera, gx=g.gx, gy=g.gy,
+                      size=(g.shape[1], g.shape[0]))
+    write_pfm(depth / "d_000.pfm", g.depth)
+    write_pfm(depth / "d_001.pfm", g.depth[:-2])
+
+    out = tmp_path / "out"
+    r = run_cli(src, depth, "--out", out, "--directions", 8, "--radius", 3.0,
+                "--no-progress")
+    assert r.exit_code == 1, r.output
+    assert "46 done, 0 skipped, 4 failed" in r.output
+
+    rows, by = rows_by_frame(out)
+    assert len(rows) == 50 and len(by) == 50
+    failed = {f: by[f]["error"] for f in by if by[f]["status"] == "failed"}
+    assert set(failed) == {"f_010", "f_020", "f_030", "d_001"}
+    assert "not a valid .npz" in failed["f_010"]
+    assert "NaN" in failed["f_020"]
+    assert "normals" in failed["f_030"]
+    assert "camera JSON" in failed["d_001"] and failed["d_001"].startswith("ValueError: ")
+    for name in failed:
+        assert not (out / f"{name}.npy").exists()
+        assert by[name]["settings_hash"]
+    for name, row in by.items():
+        if name in failed:
+            continue
+        assert row["status"] == "ok"
+        ao = load_ao(out / row["outputs"]["ao"])
+        assert ao.shape == (18, 32) and ao.dtype == np.float32
+        assert np.abs(read_ao_png(out / row["outputs"]["preview"]) - ao).max() <= 0.5 / 255 + 1e-6
+        assert json.loads((out / f"{name}.json").read_text())["sha256"] == row["sha256"]
+    # frames after a failure were not lost, and rows come in frame order
+    assert by["f_011"]["status"] == "ok" and by["d_000"]["status"] == "ok"
+    returned = bk.bake([src], tmp_path / "again", settings=SETTINGS, progress=False)
+    assert [r["frame"] for r in returned] == sorted(p.stem for p in src.glob("*.npz"))
+
+
+def test_run_frame_never_raises_for_a_bad_frame(tmp_path):
+    frame = bk.Frame(name="missing", index=0, kind="gbuffer", source=str(tmp_path / "no.npz"))
+    row = bk.run_frame(frame, SETTINGS, "ssffao", "fast", tmp_path)
+    assert row["status"] == "failed" and row["error"].startswith("FileNotFoundError: ")
+    row = bk.run_frame(frame, SETTINGS, "ssffao", "fast", tmp_path, fmt="tiff")
+    assert row["status"] == "failed" and "format" in row["error"]
+
+
+# -- resume -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("impl", IMPLS)
+def test_interrupted_then_resumed_matches_uninterrupted(tmp_path, gbuffers, monkeypatch, impl):
+    src = write_gbuffers(tmp_path / "in", gbuffers, 6)
+    full = tmp_path / "full"
+    rows = bk.bake([src], full, settings=SETTINGS, impl=impl, progress=False)
+    assert [r["status"] for r in rows] == ["ok"] * 6
+
+    part = tmp_path / "part"
+    real = bk.compute_ao
+    calls = []
+
+    def interrupt_on_fourth(*args, **kw):
+        calls.append(1)
+        if len(calls) == 4:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(bk, "compute_ao", interrupt_on_fourth)
+    with pytest.raises(KeyboardInterrupt):
+        bk.bake([src], part, settings=SETTINGS, impl=impl, progress=False)
+    monkeypatch.setattr(bk, "compute_ao", real)
+    rows, _ = rows_by_frame(part)
+    assert [r["status"] for r in rows] == ["ok"] * 3
+    assert len(list(part.glob("*.npy"))) == 3
+
+    rows = bk.bake([src], part, settings=SETTINGS, impl=impl, resume=True, progress=False)
+    assert [r["status"] for r in rows] == ["skipped"] * 3 + ["ok"] * 3
+    manifest, _ = rows_by_frame(part)
+    assert [r["status"] for r in manifest] == ["ok"] * 3 + ["skipped"] * 3 + ["ok"] * 3
+    assert npy_bytes(part) == npy_bytes(full)
+    assert {p.name for p in part.glob("*.png")} == {p.name for p in full.glob("*.png")}
+
+
+def test_cli_interrupted(tmp_path, gbuffers, monkeypatch):
+    src = write_gbuffers(tmp_path / "in", gbuffers, 2)
+
+    def interrupt(*args, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(bk, "compute_ao", interrupt)
+    r = run_cli(src, "--out", tmp_path / "out", "--radius", 3.0, "--no-progress")
+    assert r.exit_code == 130 and "--resume" in r.output
+
+
+def test_resume_rule(tmp_path, gbuffers):
+    src = write_gbuffers(tmp_path / "in", gbuffers, 3)
+    out = tmp_path / "out"
+    bk.bake([src], out, settings=SETTINGS, progress=False)
+
+    def statuses(**kw):
+        rows = bk.bake([src], out, resume=True, progress=False, **{"settings": SETTINGS, **kw})
+        return [r["status"] for r in rows]
+
+    assert statuses() == ["skipped"] * 3
+    # the manifest lost: the sidecars suffice
+    (out / bk.MANIFEST_NAME).unlink()
+    assert statuses() == ["skipped"] * 3
+    # a sidecar lost: the manifest's last good row suffices
+    (out / "f_001.json").unlink()
+    assert statuses() == ["skipped"] * 3
+    # an output that no longer matches its record is baked again
+    (out / "f_002.npy").write_bytes(b"garbage")
+    assert statuses() == ["skipped", "skipped", "ok"]
+    assert load_ao(out / "f_002.npy").shape == (18, 32)
+    # other settings (and the per-frame radius) change the hash
+    assert statuses(settings=SETTINGS.replace(directions=4)) == ["ok"] * 3
+    assert statuses() == ["ok"] * 3
+    assert statuses(auto_radius=True) == ["ok"] * 3
+    assert statuses(auto_radius=True, settings=SETTINGS.replace(radius=7.0)) == ["skipped"] * 3
+    # another output format
+    assert statuses(fmt="exr") == ["ok"] * 3
+    # without resume everything runs and the manifest starts afresh
+    rows = bk.bake([src], out, settings=SETTINGS, progress=False)
+    assert [r["status"] for r in rows] == ["ok"] * 3
+    assert len(bk.read_manifest(out / bk.MANIFEST_NAME)) == 3
+
+
+# -- inputs -----------------------------------------------------------------------------
+
+def test_mesh_orbit_and_camera_paths(tmp_path):
+    out = tmp_path / "orbit"
+    rows = bk.bake(["scene:courtyard"], out, orbit={"frames": 4}, size=SIZE, guard=GUARD,
+                   settings=SETTINGS, progress=False)
+    assert [r["frame"] for r in rows] == [f"courtyard_{i:04d}" for i in range(4)]
+    assert all(r["status"] == "ok" for r in rows)
+    assert len(list(out.glob("*.npy"))) == 4 and len(list(out.glob("*.png"))) == 4
+    eyes = [tuple(r["camera"]["eye"]) for r in rows]
+    assert len(set(eyes)) == 4
+    from ssffao.scenes.procedural import procedural_scene
+    assert np.allclose(eyes[0], procedural_scene("courtyard").eye)  # frame 0: the scene's camera
+
+    # mesh files with a camera path JSON (a list) and an orbit JSON
+    import trimesh
+    ground = trimesh.creation.box(extents=(8, 0.2, 8))
+    cube = trimesh.creation.box(extents=(1, 1, 1))
+    cube.apply_translation((0, 0.6, 0))
+    ground.export(tmp_path / "ground.stl")
+    cube.export(tmp_path / "cube.obj")
+    path = tmp_path / "path.json"
+    path.write_text(json.dumps([{"eye": [4, 3, 4], "target": [0, 0, 0]},
+                                {"eye": [-4, 3, 4], "target": [0, 0, 0], "vfov_deg": 50}]))
+    rows = bk.bake([tmp_path / "ground.stl", tmp_path / "cube.obj"], tmp_path / "path",
+                   camera=path, size=SIZE, guard=GUARD, settings=SETTINGS, progress=False)
+    assert [(r["frame"], r["status"]) for r in rows] == [("ground_0000", "ok"),
+                                                         ("ground_0001", "ok")]
+    assert rows[1]["camera"]["vfov_deg"] == 50
+    orbit = tmp_path / "orbit.json"
+    orbit.write_text(json.dumps({"orbit": {"target": [0, 0, 0], "radius": 5, "height": 3,
+                                           "frames": 3}}))
+    r = run_cli(tmp_path / "cube.obj", tmp_path / "ground.stl", "--camera", orbit, "--out",
+                tmp_path / "cli", "--size", "32x18", "--radius", 1.0, "--directions", 8,
+                "--no-progress")
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in (tmp_path / "cli").glob("*.npy")) == [
+        "cube_0000.npy", "cube_0001.npy", "cube_0002.npy"]
+
+
+def test_discovery(tmp_path, gbuffers):
+    src = write_gbuffers(tmp_path / "in", gbuffers, 3)
+    (src / "notes.txt").write_text("not a frame")
+    (src / ".hidden.npz").write_bytes(b"")
+    frames = bk.discover_frames([src])
+    assert [f.name for f in frames] == ["f_000", "f_001", "f_002"]
+    assert [f.index for f in frames] == [0, 1, 2] and {f.kind for f in frames} == {"gbuffer"}
+    globbed = bk.discover_frames([str(src / "f_00[12].npz"), src / "f_000.npz"])
+    assert [f.name for f in globbed] == ["f_001", "f_002", "f_000"]
+    # files in the output folder are not taken for inputs
+    bk.bake([src / "f_000.npz"], tmp_path / "out", settings=SETTINGS, progress=False)
+    assert [f.name for f in bk.discover_frames([str(tmp_path / "*")],
+                                               out_dir=tmp_path / "out")] == [
+        "f_000", "f_001", "f_002"]
+    with pytest.raises(ValueError, match="is the output folder"):
+        bk.discover_frames([src], out_dir=src)
+    with pytest.raises(ValueError, match="frame name 'f_000'"):
+        bk.discover_frames([src, tmp_path / "in" / "f_000.npz"])
+    with pytest.raises(FileNotFoundError, match="input not found"):
+        bk.discover_frames([tmp_path / "nope.npz"])
+    with pytest.raises(FileNotFoundError, match="no files match"):
+        bk.discover_frames([str(tmp_path / "*.pfm")])
+    write_pfm(tmp_path / "lonely.pfm", gbuffers[0].depth)
+    with pytest.raises(ValueError, match="needs a camera JSON"):
+        bk.discover_frames([tmp_path / "lonely.pfm"])
+    import trimesh
+    trimesh.creation.box().export(tmp_path / "box.stl")
+    with pytest.raises(ValueError, match="needs a camera path"):
+        bk.discover_frames([tmp_path / "box.stl"])
+    with pytest.raises(ValueError, match="not both"):
+        bk.discover_frames([tmp_path / "box.stl"], orbit={"frames": 2}, camera=[
+            {"eye": [0, 1, 0], "target": [1, 1, 1]}])
+    with pytest.raises(ValueError, match="one mesh per batch"):
+        bk.discover_frames([tmp_path / "box.stl", "scene:boxes"], orbit={"frames": 2})
+
+
+def test_camera_path_validation(tmp_path):
+    cams = bk.read_camera_path({"orbit": {"target": [0, 0, 0], "radius": 2, "height": 1,
+                                          "frames": 4, "start_deg": 90}})
+    assert len(cams) == 4 and np.allclose(cams[0]["eye"], (0, 1, 2))
+    assert np.allclose(cams[1]["eye"], (-2, 1, 0))
+    for bad, msg in [([], "non-empty list"), ([{"eye": [0, 0, 0]}], "missing 'target'"),
+                     ([{"eye": [0, 0], "target": [1, 1, 1]}], "3 finite numbers"),
+                     ([{"eye": [0, 0, 1], "target": [0, 0, 0], "fov": 3}], "unknown key"),
+                     ({"orbit": {"target": [0, 0, 0], "frames": 3}}, "missing 'radius'"),
+                     ({"orbit": {"target": [0, 0, 0], "radius": 1, "frames": 0}}, "frames"),
+                     ({"cameras": []}, "list of cameras")]:
+        with pytest.raises(ValueError, match=msg):
+            bk.read_camera_path(bad)
+    p = tmp_path / "p.json"
+    p.write_text("[{")
+    with pytest.raises(ValueError, match="cannot read camera path"):
+        bk.read_camera_path(p)
+
+
+# -- the command ------------------------------------------------------------------------
+
+def test_cli_depth_images_exr_and_resume(tmp_path, gbuffers):
+    depth = tmp_path / "depth"
+    depth.mkdir()
+    g = gbuffers[0]
+    cam = tmp_path / "cam.json"
+    write_camera_json(cam, g.camera, gx=g.gx, gy=g.gy, size=(g.shape[1], g.shape[0]))
+    for i in range(3):
+        np.save(depth / f"frame_{i}.npy", gbuffers[i].depth)
+    out = tmp_path / "out"
+    args = (depth, "--camera", cam, "--out", out, "--format", "exr", "--directions", 8,
+            "--threads", 1)
+    r = run_cli(*args)
+    assert r.exit_code == 0, r.output
+    assert "3 done, 0 skipped, 0 failed" in r.output and "frames/min" in r.output
+    assert "no --radius given" in r.output  # the per-frame radius note
+    rows, by = rows_by_frame(out)
+    assert by["frame_1"]["radius_source"] == "median" and by["frame_1"]["outputs"]["ao"] == \
+        "frame_1.exr"
+    assert load_ao(out / "frame_1.exr").shape == (18, 32)
+    r = run_cli(*args, "--resume")
+    assert r.exit_code == 0 and "0 done, 3 skipped, 0 failed" in r.output
+    r = run_cli(depth, "--out", tmp_path / "o2", "--orbit-radius", 3)
+    assert r.exit_code == 2 and "--orbit-frames" in r.output
+    r = run_cli(tmp_path / "missing", "--out", tmp_path / "o3")
+    assert r.exit_code == 1 and "input not found" in r.output
+
+
+def test_missing_dask_is_a_clear_error(tmp_path, gbuffers, monkeypatch):
+    src = write_gbuffers(tmp_path / "in", gbuffers, 1)
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(ImportError, match="optional packages dask and distributed"):
+        bk.bake([src], tmp_path / "out", scheduler="tcp://127.0.0.1:1", progress=False)
+    r = run_cli(src, "--out", tmp_path / "out", "--dask-scheduler", "tcp://127.0.0.1:1")
+    assert r.exit_code == 1 and "pip install" in r.output
+
+
+# -- Dask ---------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def dask_client():
+    distributed = pytest.importorskip("distributed", reason="distributed is not installed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, host="127.0.0.1",
+                                  env={"NUMBA_NUM_THREADS": "1"}) as cluster, \
+            distributed.Client(cluster) as client:
+        yield client
+
+
+@pytest.mark.parametrize("impl", IMPLS)
+def test_dask_matches_local(tmp_path, gbuffers, dask_client, impl):
+    import numba
+    src = write_gbuffers(tmp_path / "in", gbuffers, 4)
+    (src / "f_broken.npz").write_bytes(b"broken")
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)  # local: all cores
+    local = bk.bake([src], tmp_path / "local", settings=SETTINGS, impl=impl, progress=False)
+    rows = bk.bake([src], tmp_path / "dask", settings=SETTINGS, impl=impl, client=dask_client,
+                   progress=False)
+    assert [r["frame"] for r in rows] == [r["frame"] for r in local]
+    assert [r["status"] for r in rows] == ["ok"] * 4 + ["failed"]
+    assert rows[-1]["error"] == local[-1]["error"]
+    assert rows[1]["worker"] != local[1]["worker"]
+    manifest, _ = rows_by_frame(tmp_path / "dask")
+    assert sorted(r["frame"] for r in manifest) == sorted(r["frame"] for r in rows)
+    assert npy_bytes(tmp_path / "dask") == npy_bytes(tmp_path / "local")
+
+
+def test_cli_dask_scheduler(tmp_path, gbuffers, dask_client):
+    src = write_gbuffers(tmp_path / "in", gbuffers, 3)
+    args = ("--directions", 8, "--radius", 3.0, "--impl", "reference", "--no-progress")
+    r = run_cli(src, "--out", tmp_path / "local", *args)
+    assert r.exit_code == 0, r.output
+    r = run_cli(src, "--out", tmp_path / "dask", "--dask-scheduler",
+                dask_client.scheduler.address, *args)
+    assert r.exit_code == 0 and "3 done, 0 skipped, 0 failed" in r.output, r.output
+    assert npy_bytes(tmp_path / "dask") == npy_bytes(tmp_path / "local")
+    r = run_cli(src, "--out", tmp_path / "dask", "--dask-scheduler",
+                dask_client.scheduler.address, "--resume", *args)
+    assert r.exit_code == 0 and "0 done, 3 skipped" in r.output, r.output
