@@ -70,6 +70,11 @@ def _timed(g, s, method="ssffao"):
 
 
 def main(argv=None):
+    if argv is None and sys.argv[1:2] == ["--rewrite"]:
+        # re-render the Markdown from the JSON of the last run (after editing the analysis)
+        r = json.loads(Path(ROOT / "docs" / "performance.json").read_text())
+        Path(ROOT / "docs" / "performance.md").write_text(markdown(r))
+        return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default=None)
     ap.add_argument("--size", default="1280x720")
@@ -240,6 +245,9 @@ def markdown(r) -> str:
         f"| `import ssffao` and its kernels | {c['imports_s']:.2f} s |",
         "",
     ]
+    analysis = Path(__file__).with_name("performance_analysis.md")
+    if analysis.exists():
+        lines += [analysis.read_text().rstrip(), ""]
     return "\n".join(lines)
 
 

@@ -334,6 +334,9 @@ def config_from_options(mode: str = "quick", *, scenes=None, sizes=None, falloff
     if falloffs is not None:
         changes["falloffs"] = tuple(split(falloffs))
     if methods is not None:
+        # names like "ours N=16, 2 views" hold commas: separate such names with ";"
+        if isinstance(methods, str) and ";" in methods:
+            methods = [x.strip() for x in methods.split(";") if x.strip()]
         changes["methods"] = select_methods(split(methods), FULL_METHODS)
     if repeats is not None:
         changes["repeats"] = int(repeats)

@@ -23,7 +23,8 @@ __all__ = ["bench"]
 @click.option("--sizes", default=None, help="Inner sizes WxH[,WxH...] (default: the mode's).")
 @click.option("--falloffs", default=None, help="Comma-separated falloff names.")
 @click.option("--methods", default=None,
-              help="Comma-separated method names of the full grid; 'ours N=16*' takes "
+              help="Method names of the full grid, separated by commas (or by ';' when a "
+                   "name holds a comma, as 'ours N=16, 2 views' does); 'ours N=16*' takes "
                    "every name starting so (see --list-methods).")
 @click.option("--repeats", type=click.IntRange(0), default=None,
               help="Timed runs per method after the warm-up (the median is reported); 0 times the warm-up run itself.")
