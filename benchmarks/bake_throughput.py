@@ -26,7 +26,7 @@ def _run(size, frames, out, **kw):
     rows = bake(["scene:courtyard"], out, settings=Settings(), orbit={"frames": frames},
                 size=size, auto_radius=True, progress=False, **kw)
     dt = time.perf_counter() - t
-    bad = [r for r in rows if r["status"] != "done"]
+    bad = [r for r in rows if r["status"] != "ok"]
     if bad:
         raise RuntimeError(f"{len(bad)} frames failed: {bad[0].get('error')}")
     return 60.0 * frames / dt, dt
