@@ -18,11 +18,3 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
-
-
-def shared_scenes_or_skip():
-    from ssffao.scenes.mesh import shared_scenes_dir
-    root = shared_scenes_dir()
-    if root is None:
-        pytest.skip("the shared scene folder (../shared/scenes or $SSFFAO_SCENES) is absent")
-    return root
