@@ -98,6 +98,8 @@ class Settings:
         Work skips of the fast path (SPEC 7): proxy steps over sky (sky pixels are never
         receivers), samples, LOD levels and proxy steps beyond the falloff's support,
         far-field marches that can no longer raise the horizon. None changes the result.
+        ``skip_unreachable`` currently tests every far-field sample and was measured
+        slower than no skip on 720p frames (docs/performance.md); turn it off for speed.
     """
 
     directions: int = 16
