@@ -339,6 +339,15 @@ _CAMERA_KEYS = ("eye", "target", "up", "vfov_deg")
 _ORBIT_KEYS = ("target", "radius", "height", "frames", "vfov_deg", "start_deg", "up")
 
 
+def _check_keys(obj: dict, known, what: str):
+    """Unknown keys of a camera or orbit object are an error (``_``-prefixed ones are
+    comments)."""
+    unknown = sorted(k for k in obj if k not in known and not k.startswith("_"))
+    if unknown:
+        raise ValueError(f"{what}: unknown key(s) {', '.join(map(repr, unknown))} "
+                         f"(known: {', '.join(known)})")
+
+
 def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
     """Cameras of an orbit around a target.
 
@@ -360,10 +369,7 @@ def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
     """
     if not isinstance(orbit, dict):
         raise ValueError(f"orbit must be a JSON object, got {type(orbit).__name__}")
-    unknown = sorted(k for k in orbit if k not in _ORBIT_KEYS and not k.startswith("_"))
-    if unknown:
-        raise ValueError(f"orbit: unknown key(s) {', '.join(map(repr, unknown))} (known: "
-                         f"{', '.join(_ORBIT_KEYS)})")
+    _check_keys(orbit, _ORBIT_KEYS, "orbit")
     o = dict(defaults or {})
     o.update({k: v for k, v in orbit.items() if v is not None})
     for key in ("frames", "target", "radius"):
@@ -426,10 +432,7 @@ def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]
         for i, c in enumerate(obj):
             if not isinstance(c, dict):
                 raise ValueError(f"camera {i} must be an object, got {type(c).__name__}")
-            unknown = sorted(k for k in c if k not in _CAMERA_KEYS and not k.startswith("_"))
-            if unknown:
-                raise ValueError(f"camera {i}: unknown key(s) {', '.join(map(repr, unknown))} "
-                                 f"(known: {', '.join(_CAMERA_KEYS)})")
+            _check_keys(c, _CAMERA_KEYS, f"camera {i}")
             for key in ("eye", "target"):
                 if key not in c:
                     raise ValueError(f"camera {i}: missing {key!r}")

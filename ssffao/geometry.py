@@ -26,11 +26,19 @@ import numpy as np
 
 from .camera import Camera
 
-__all__ = ["sample_sheet", "sheet_param", "sheet_mesh"]
+__all__ = ["sample_sheet", "sheet_param", "sheet_mesh", "on_hull", "HULL_TOL"]
 
 #: Slack of the hull test ``1/2 <= u <= W - 1/2`` (pixels): rounding of rotated sweep
 #: and march coordinates (``cos(3 pi / 2) = -1.8e-16``) must not push an edge sample out.
 HULL_TOL = 1e-9
+
+
+def on_hull(u, v, shape) -> np.ndarray:
+    """``(u, v)`` lies in the hull of pixel centres ``[1/2, W - 1/2] x [1/2, H - 1/2]`` of
+    a buffer of ``shape = (H, W)``, with the slack :data:`HULL_TOL`."""
+    h, w = shape
+    lo = 0.5 - HULL_TOL
+    return (u >= lo) & (u <= w - lo) & (v >= lo) & (v <= h - lo)
 
 
 def sheet_param(depth, camera: Camera) -> np.ndarray:
@@ -72,7 +80,7 @@ def sample_sheet(depth, camera: Camera, u, v):
     x = u - 0.5
     y = v - 0.5
     tol = HULL_TOL
-    inside = (x >= -tol) & (x <= w - 1 + tol) & (y >= -tol) & (y <= h - 1 + tol)
+    inside = on_hull(u, v, (h, w))
     on_col = np.abs(x - np.round(x)) <= tol         # on a pixel-centre column
     on_row = np.abs(y - np.round(y)) <= tol         # ... row
     on_dia = np.abs((x - y) - np.round(x - y)) <= tol   # ... main diagonal

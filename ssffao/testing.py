@@ -275,28 +275,26 @@ def unit_falloff_settings(settings: Settings, gbuffer: GBuffer) -> Settings:
     return settings.replace(falloff="constant", radius=1e6 * max(extent, 1e-300))
 
 
-def reference_ao(method: str = "ssffao"):
-    """``ao_fn`` of the NumPy reference for ``method``."""
-    from .reference.combine import ambient_obscurance
+def _ao_fn(combine, impl: str, method: str):
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}")
 
     def ao(gbuffer, settings):
-        return ambient_obscurance(gbuffer, settings, method=method).obscurance
-    ao.__name__ = f"reference_{method}"
+        return combine.ambient_obscurance(gbuffer, settings, method=method).obscurance
+    ao.__name__ = f"{impl}_{method}"
     return ao
+
+
+def reference_ao(method: str = "ssffao"):
+    """``ao_fn`` of the NumPy reference for ``method``."""
+    from .reference import combine
+    return _ao_fn(combine, "reference", method)
 
 
 def fast_ao(method: str = "ssffao"):
     """``ao_fn`` of the Numba fast path for ``method``."""
-    from .fast.combine import ambient_obscurance
-    if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}")
-
-    def ao(gbuffer, settings):
-        return ambient_obscurance(gbuffer, settings, method=method).obscurance
-    ao.__name__ = f"fast_{method}"
-    return ao
+    from .fast import combine
+    return _ao_fn(combine, "fast", method)
 
 
 # ---------------------------------------------------------------------------------------

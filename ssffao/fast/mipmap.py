@@ -10,16 +10,12 @@ import numba
 import numpy as np
 
 from .config import JIT
-from ..geometry import HULL_TOL
 from ..reference.mipmap import depth_pyramid, mip_level  # noqa: F401 (same API)
 from .schedule import next_level
-from .sheet import sample_sheet
+from .sheet import on_hull, sample_sheet
 from .slices import horizon_sample, plane_point, ray_xy, rho_kappa
 
 __all__ = ["depth_pyramid", "mip_level", "pack_pyramid", "sample_pyramid", "point_far_march"]
-
-#: lowest on-buffer screen coordinate of a sample: the pixel-centre hull, with slack
-LO = 0.5 - HULL_TOL
 
 _JIT = JIT
 
@@ -78,7 +74,7 @@ def point_far_march(st, q, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, u0, 
         s_c = x + sigma * size / 2.0
         u = u0 + (s_c - s_p) * ca
         v = v0 + (s_c - s_p) * sa
-        if not (u >= LO and v >= LO and u <= w - LO and v <= h - LO):
+        if not on_hull(u, v, h, w):
             return n, raises
         if mip:
             m = int(round(math.log2(size)))

@@ -17,16 +17,12 @@ import numba
 import numpy as np
 
 from .config import JIT
-from ..geometry import HULL_TOL
 from ..reference.dense import march_stencil  # noqa: F401 (the stencil is shared)
-from .sheet import sample_sheet
+from .sheet import on_hull, sample_sheet
 from .slices import (PREV_POINT, PREV_SKIRT, ST_COT, ST_KIND, ST_PA, ST_PB, ST_QA, ST_QB,
                      ST_TA, ST_TB, ST_VA, ST_VB, plane_point, raise_interval)
 
 __all__ = ["march_stencil", "march"]
-
-#: lowest on-buffer screen coordinate of a sample: the pixel-centre hull, with slack
-LO = 0.5 - HULL_TOL
 
 
 @numba.njit(inline="always", **JIT)
@@ -51,7 +47,7 @@ def march(st, q, persp, row, col, u0, v0, ca, sa, rho0, drho, kappa, dists, dr, 
             break
         u = u0 + t * ca
         v = v0 + t * sa
-        if not (u >= LO and v >= LO and u <= w - LO and v <= h - LO):
+        if not on_hull(u, v, h, w):
             break
         n += 1
         r_a, c_a = row + dr[i, 0], col + dc[i, 0]

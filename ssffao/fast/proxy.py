@@ -64,6 +64,20 @@ def line_samples(gbuffer: GBuffer, grid: SweepGrid):
     return a, b, valid
 
 
+@numba.njit(inline="always", **JIT)
+def _support_end_point(points, valid, support, i, k, sb, cb):
+    """Two views: the end point of bin ``(i, k)``, where its support lines
+    ``a sin(beta) - b cos(beta) = m+`` and ``-a sin(beta) - b cos(beta) = m-`` meet; an
+    empty bin's support is zeroed."""
+    if valid[i, k]:
+        mp, mm = support[i, k, 0], support[i, k, 1]
+        points[i, k, 0] = (mp - mm) / (2 * sb)
+        points[i, k, 1] = -(mp + mm) / (2 * cb)
+    else:
+        support[i, k, 0] = 0.0
+        support[i, k, 1] = 0.0
+
+
 @numba.njit(**_PAR)
 def _bins_level0(q, persp, fx, fy, sx, sy, cx, cy, alpha, line0, m0, n_steps, b0, k0, views,
                  tilt, m_lo, m_hi, points, valid, support):
@@ -109,13 +123,7 @@ def _bins_level0(q, persp, fx, fy, sx, sy, cx, cy, alpha, line0, m0, n_steps, b0
             valid[i, kb] = True
         if views == 2:
             for kb in range(nb):
-                if valid[i, kb]:
-                    mp, mm = support[i, kb, 0], support[i, kb, 1]
-                    points[i, kb, 0] = (mp - mm) / (2 * sb)
-                    points[i, kb, 1] = -(mp + mm) / (2 * cb)
-                else:
-                    support[i, kb, 0] = 0.0
-                    support[i, kb, 1] = 0.0
+                _support_end_point(points, valid, support, i, kb, sb, cb)
 
 
 def proxy_bins(gbuffer: GBuffer, grid: SweepGrid, b0: int, views: int = 1,
@@ -165,13 +173,7 @@ def _lod(fine_points, fine_valid, fine_support, off, views, tilt, points, valid,
                     support[i, k, 1] = max(support[i, k, 1], fine_support[i, f, 1])
                 valid[i, k] = True
             if views == 2:
-                if valid[i, k]:
-                    mp, mm = support[i, k, 0], support[i, k, 1]
-                    points[i, k, 0] = (mp - mm) / (2 * sb)
-                    points[i, k, 1] = -(mp + mm) / (2 * cb)
-                else:
-                    support[i, k, 0] = 0.0
-                    support[i, k, 1] = 0.0
+                _support_end_point(points, valid, support, i, k, sb, cb)
 
 
 def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> ProxyLevel:

@@ -15,7 +15,7 @@ import numpy as np
 from .config import JIT
 from ..geometry import HULL_TOL
 
-__all__ = ["sheet_param", "sample_sheet"]
+__all__ = ["sheet_param", "sample_sheet", "on_hull"]
 
 
 def sheet_param(depth, perspective: bool) -> np.ndarray:
@@ -29,13 +29,21 @@ def sheet_param(depth, perspective: bool) -> np.ndarray:
 
 
 @numba.njit(inline="always", **JIT)
+def on_hull(u, v, h, w):
+    """``(u, v)`` lies in the hull of the pixel centres of an ``h x w`` buffer, with the
+    slack :data:`~ssffao.geometry.HULL_TOL`."""
+    lo = 0.5 - HULL_TOL
+    return u >= lo and v >= lo and u <= w - lo and v <= h - lo
+
+
+@numba.njit(inline="always", **JIT)
 def sample_sheet(q, persp, u, v):
     """Depth of the sheet at screen point ``(u, v)``, ``inf`` for sky / outside."""
     h, w = q.shape
     x = u - 0.5
     y = v - 0.5
     tol = HULL_TOL
-    if not (x >= -tol and y >= -tol and x <= w - 1 + tol and y <= h - 1 + tol):
+    if not on_hull(u, v, h, w):
         return math.inf
     on_col = abs(x - round(x)) <= tol          # as in the reference: an edge point
     on_row = abs(y - round(y)) <= tol          # depends on the edge's own vertices only

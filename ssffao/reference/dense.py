@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import HULL_TOL, sample_sheet, sheet_param
+from ..geometry import HULL_TOL, on_hull, sample_sheet, sheet_param
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .receivers import Receivers, receivers
@@ -177,8 +177,7 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
     for i, dist in enumerate(dists):
         uk = rec.u + dist * e[0]
         vk = rec.v + dist * e[1]
-        lo = 0.5 - HULL_TOL
-        on = (uk >= lo) & (uk <= w - lo) & (vk >= lo) & (vk <= h - lo)
+        on = on_hull(uk, vk, (h, w))
         active = on & (dist < limit)
         if not active.any():
             if dist > settings.near_radius:

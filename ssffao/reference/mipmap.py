@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from ..geometry import HULL_TOL
+from ..geometry import on_hull
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .proxy import sweep_grid, n_levels
@@ -101,8 +101,7 @@ def point_far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonStat
         active, _, _, s_c, _, size = sched.step()
         u = rec.u + (s_c - s_p) * e[0]
         v = rec.v + (s_c - s_p) * e[1]
-        lo = 0.5 - HULL_TOL
-        off = (u < lo) | (u > w - lo) | (v < lo) | (v > h - lo)
+        off = ~on_hull(u, v, (h, w))
         sched.stop(off & active)
         act = active & ~off
         d = read_depth(u, v, size)

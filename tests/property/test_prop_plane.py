@@ -39,18 +39,12 @@ small_planes = T.gbuffers(inner=(8, 16), guard=(0, 3), kinds=("plane",),
 
 
 @pytest.mark.parametrize("impl", ["reference", "fast"])
+@pytest.mark.parametrize("method", ["dense", "sparse"])
 @given(g=planes, data=st.data())
-def test_dense_sees_no_occlusion_on_a_plane(impl, g, data):
+def test_point_samplers_see_no_occlusion_on_a_plane(impl, method, g, data):
+    """Dense marching and sparse far-field points sample the sheet itself."""
     s = data.draw(T.settings(scale=T.scene_scale(g)))
-    ao = T.reference_ao("dense") if impl == "reference" else T.fast_ao("dense")
-    T.check_plane_unoccluded(ao, g, s, tol=1e-9)
-
-
-@pytest.mark.parametrize("impl", ["reference", "fast"])
-@given(g=planes, data=st.data())
-def test_sparse_sees_no_occlusion_on_a_plane(impl, g, data):
-    s = data.draw(T.settings(scale=T.scene_scale(g)))
-    ao = T.reference_ao("sparse") if impl == "reference" else T.fast_ao("sparse")
+    ao = T.reference_ao(method) if impl == "reference" else T.fast_ao(method)
     T.check_plane_unoccluded(ao, g, s, tol=1e-9)
 
 
