@@ -55,8 +55,27 @@ def _apply_guard(gbuffer: GBuffer, settings: Settings) -> GBuffer:
     return GBuffer(gbuffer.depth, gbuffer.camera, gx, gy, gbuffer.normals)
 
 
+def _with_threads(threads, fn, *args, **kwargs):
+    """``fn(*args, **kwargs)`` with ``threads`` Numba threads (``None``: unchanged)."""
+    if threads is None:
+        return fn(*args, **kwargs)
+    import numba
+    if isinstance(threads, bool) or not isinstance(threads, int):
+        raise TypeError(f"threads must be an integer, got {threads!r}")
+    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+        raise ValueError(f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS}, "
+                         f"got {threads}")
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        return fn(*args, **kwargs)
+    finally:
+        numba.set_num_threads(before)
+
+
 def compute_ao(gbuffer: GBuffer, *, method: str = "ssffao", settings: Settings | None = None,
-               impl: str = "fast", **overrides) -> AOResult:
+               impl: str = "fast", progress=None, threads: int | None = None,
+               **overrides) -> AOResult:
     """AO of ``gbuffer`` by ``method`` with all outputs (see :class:`AOResult`).
 
     Parameters
@@ -68,6 +87,11 @@ def compute_ao(gbuffer: GBuffer, *, method: str = "ssffao", settings: Settings |
         (``compute_ao(g, directions=32, radius=3.0)``).
     impl : {"fast", "reference"}
         The Numba path or the NumPy reference.
+    progress : callable, optional
+        ``progress(done, total)`` after each sweep orientation (fast path only).
+    threads : int, optional
+        Numba threads for this call (default: Numba's setting, all cores unless
+        ``NUMBA_NUM_THREADS`` says otherwise); restored afterwards.
     """
     if not isinstance(gbuffer, GBuffer):
         raise TypeError(f"gbuffer must be a GBuffer, got {type(gbuffer).__name__}")
@@ -93,7 +117,8 @@ def compute_ao(gbuffer: GBuffer, *, method: str = "ssffao", settings: Settings |
                           RuntimeWarning, stacklevel=2)
             impl = "reference"
         else:
-            res = fast_ao(gbuffer, settings, method=method)
+            res = _with_threads(threads, fast_ao, gbuffer, settings, method=method,
+                                progress=progress)
             stats = dict(res.stats)
     if impl == "reference":
         from .reference.combine import ambient_obscurance as ref_ao

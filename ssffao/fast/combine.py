@@ -224,9 +224,10 @@ def _step_ranges(grid, rec, r_screen, settings, coarsest):
 
 
 def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
-                       method: str = "ssffao") -> ObscuranceResult:
+                       method: str = "ssffao", progress=None) -> ObscuranceResult:
     """Same as :func:`ssffao.reference.combine.ambient_obscurance`, in Numba, with
-    ``stats``."""
+    ``stats``. ``progress(done, total)``, if given, is called after each sweep
+    orientation (``total = N / 2``)."""
     settings = settings or Settings()
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
@@ -323,6 +324,8 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                               _kappa_min_line(gbuffer.camera, grid), order,
                               total[j], far[j], stats)
         clock["sampling"] += time.perf_counter() - t0
+        if progress is not None:
+            progress(k + 1, n // 2)
     t0 = time.perf_counter()
     weights = slice_weights(gbuffer.camera, rec.u, rec.v, n)
     from ..reference.slices import obscurance
