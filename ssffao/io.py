@@ -174,6 +174,8 @@ from .gbuffer import GBuffer
 
 __all__ = [
     "IMAGE_EXTENSIONS",
+    "atomic_write_bytes",
+    "atomic_write_text",
     "DEPTH_KINDS",
     "read_image",
     "write_image",
@@ -260,10 +262,20 @@ def _atomic_target(path):
             os.remove(tmp)
 
 
-def _write_bytes(path, data: bytes) -> None:
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, usual permissions,
+    rename)."""
     with _atomic_target(path) as tmp:
         with open(tmp, "wb") as f:
             f.write(data)
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically, as :func:`atomic_write_bytes`."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+_write_bytes = atomic_write_bytes
 
 
 def _as_image_array(array, path, *, what="image") -> np.ndarray:
