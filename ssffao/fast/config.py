@@ -1,12 +1,18 @@
 """Compilation settings of every Numba kernel, in one place.
 
-``FASTMATH`` is off. Measured on Sponza at 1280x720: LLVM fast-math
-(``contract, arcp, nsz, reassoc, afn``) made the frame 11% faster, but it moves the raise
-test of near-tied samples, so AO differed from the reference by up to 6e-3; exact
-agreement with the reference (about 1e-13) is worth more to porters than 11%.
+* ``fastmath`` is off: LLVM's fast-math flags (contraction into fused multiply-adds,
+  reassociation, approximate reciprocals) change the rounding of the quantities that
+  decisions are made on -- which sample of a bin is the highest, where a sector window
+  stops shrinking -- and a different decision is a different answer, not a rounding
+  error. ``docs/performance.md`` records what the flags were measured to buy.
+* ``error_model="numpy"``: a division by zero gives ``inf`` or ``nan`` as in NumPy (and in
+  the reference) instead of raising, and the divisions need no zero test. The kernels
+  are written so that such values cannot reach a result (``docs/stability.md``).
+* ``cache=True``: compiled kernels are kept on disk (see :mod:`ssffao._jitcache`).
 """
 
 FASTMATH = False
 
-JIT = dict(cache=True, nogil=True, fastmath=FASTMATH)
-PARALLEL = dict(cache=True, parallel=True, fastmath=FASTMATH)
+JIT = dict(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy")
+PARALLEL = dict(JIT, parallel=True)
+INLINE = dict(JIT, inline="always")

@@ -1,39 +1,54 @@
-"""Baseline in Numba: the mipmap method (see :mod:`ssffao.reference.mipmap`). The
-average-depth pyramid is built by the reference code (NumPy; it is a few 2x2 means) and
-flattened for the kernel; sampling is a device function."""
+"""Baselines in Numba: the mipmap method and sparse point sampling (see
+:mod:`ssffao.reference.mipmap` and :mod:`ssffao.reference.sparse`). Both take the same
+bins as ours and sample the receiver's own line at each bin centre: the mipmap reads an
+average-depth pyramid (built by the reference code: a few 2 x 2 means, flattened here
+for the kernel), the sparse baseline the sheet at one point."""
 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
 
-from .config import JIT
-from ..reference.mipmap import depth_pyramid, mip_level  # noqa: F401 (same API)
-from .schedule import next_level
+from ..reference.mipmap import depth_pyramid, mip_level  # noqa: F401 (pure setup, shared)
+from .config import INLINE, JIT
 from .sheet import on_hull, sample_sheet
-from .slices import horizon_sample, plane_point, ray_xy, rho_kappa
+from .slices import PREV_POINT, PREV_SKIRT, above_horizon, raise_interval
 
-__all__ = ["depth_pyramid", "mip_level", "pack_pyramid", "sample_pyramid", "point_far_march"]
+__all__ = ["depth_pyramid", "mip_level", "PyramidC", "pack_pyramid", "sample_pyramid",
+           "point_far_march"]
 
-_JIT = JIT
+PyramidC = namedtuple("PyramidC", [
+    "values",    # float64, every level row-major, one after the other
+    "valid",     # bool, the same layout
+    "off",       # (M,) int64: first texel of each level
+    "heights",   # (M,) int64
+    "widths",    # (M,) int64
+])
 
 
-def pack_pyramid(pyramid):
-    """``(values, valid, off, heights, widths)``: levels flattened row-major."""
+def pack_pyramid(pyramid) -> PyramidC:
+    """The pyramid of :func:`depth_pyramid` as one ``PyramidC``."""
     shapes = np.array([lv[0].shape for lv in pyramid], np.int64)
     sizes = shapes[:, 0] * shapes[:, 1]
     off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     values = np.ascontiguousarray(np.concatenate([lv[0].ravel() for lv in pyramid]))
     valid = np.ascontiguousarray(np.concatenate([lv[1].ravel() for lv in pyramid]))
-    return values, valid, off, np.ascontiguousarray(shapes[:, 0]), np.ascontiguousarray(shapes[:, 1])
+    return PyramidC(values, valid, off, np.ascontiguousarray(shapes[:, 0]),
+                    np.ascontiguousarray(shapes[:, 1]))
 
 
-@numba.njit(**_JIT)
-def sample_pyramid(values, valid, off, hs, ws_, level, u, v):
+def empty_pyramid() -> PyramidC:
+    one = np.ones(1, np.int64)
+    return PyramidC(np.zeros(1), np.zeros(1, bool), np.zeros(1, np.int64), one, one)
+
+
+@numba.njit(**JIT)
+def sample_pyramid(pyr, level, u, v):
     """Bilinear, sky-aware depth of ``level`` at ``(u, v)`` (``inf`` if no texel)."""
-    h, w = hs[level], ws_[level]
+    h, w = pyr.heights[level], pyr.widths[level]
     scale = float(1 << level)
     x = u / scale - 0.5
     y = v / scale - 0.5
@@ -48,46 +63,75 @@ def sample_pyramid(values, valid, off, hs, ws_, level, u, v):
             wgt = (fx if dc else 1.0 - fx) * (fy if dr else 1.0 - fy)
             r, c = r0 + dr, c0 + dc
             if wgt > 0.0 and r >= 0 and r < h and c >= 0 and c < w:
-                idx = off[level] + r * w + c
-                if valid[idx]:
-                    num += wgt * values[idx]
+                idx = pyr.off[level] + r * w + c
+                if pyr.valid[idx]:
+                    num += wgt * pyr.values[idx]
                     den += wgt
     if den > 0.0:
         return num / den
     return math.inf
 
 
-@numba.njit(**_JIT)
-def point_far_march(st, q, persp, fx, fy, sx, sy, cx, cy, thx, thy, ca, sa, u0, v0, s_p,
-                    sigma, x, n_levels, b0, ratio, mip, values, valid, off, hs, ws_,
-                    endpoint, code, radius, table, support, levels):
-    """Far field of the mipmap (``mip``) or sparse baseline on the receiver's own line.
-    Returns ``(samples, raises)``."""
+@numba.njit(**INLINE)
+def point_far_march(fr, hc, hs, qa, qb, kind, q, pyr, mip, dirc, mc, fo, persp, rho0, kappa,
+                    u0, v0, s_p, x, t_reach):
+    """Far field of the mipmap (``mip``) or sparse baseline from boundary ``x``: one point
+    per bin, at its centre on the receiver's own line; the first bin centre at least
+    ``t_reach`` pixels away is the last sample (the reach skip). Returns
+    ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop)``."""
     h, w = q.shape
+    pa, pb, va, vb, ta, tb, c, s = fr
+    sigma = dirc.sigma
+    b0 = mc.b0
     level = 0
+    size = b0
+    idx = x // b0
+    n_mips = pyr.heights.shape[0]
+    d_int = 0.0
     n = 0
     raises = 0
-    n_mips = hs.shape[0]
+    wide = 0
     while True:
-        level = next_level(x, level, n_levels, b0, ratio, sigma, s_p)
-        size = b0 << level
+        while level + 1 < mc.n_levels and (idx & 1) == 0:
+            nxt = size << 1
+            if nxt > mc.ratio * abs(idx * size + sigma * nxt / 2.0 - s_p):
+                break
+            level += 1
+            size = nxt
+            idx >>= 1
+        x = idx * size
         s_c = x + sigma * size / 2.0
-        u = u0 + (s_c - s_p) * ca
-        v = v0 + (s_c - s_p) * sa
+        u = u0 + (s_c - s_p) * dirc.ca_k
+        v = v0 + (s_c - s_p) * dirc.sa_k
         if not on_hull(u, v, h, w):
-            return n, raises
+            return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0
         if mip:
             m = int(round(math.log2(size)))
             if m > n_mips - 1:
                 m = n_mips - 1
-            d = sample_pyramid(values, valid, off, hs, ws_, m, u, v)
+            d = sample_pyramid(pyr, m, u, v)
         else:
             d = sample_sheet(q, persp, u, v)
-        ok = d < math.inf
-        rx, ry = ray_xy(persp, fx, fy, sx, sy, cx, cy, u, v)
-        rho, kappa = rho_kappa(persp, rx, ry, thx, thy)
-        a, b = plane_point(persp, rho, kappa, d if ok else 1.0)
-        raises += horizon_sample(st, a, b, ok, persp, endpoint, False, 0.0, 0.0, code, radius,
-                                 table, support, levels)
         n += 1
-        x += sigma * size
+        t = sigma * (s_c - s_p)
+        if d < math.inf:
+            rho = rho0 + t * dirc.tlen
+            if persp:
+                sa, sb = d * rho, d * kappa
+            else:
+                sa, sb = rho, d
+            wa, wb = sa - pa, sb - pb
+            wv, wt = wa * va + wb * vb, wa * ta + wb * tb
+            if above_horizon(wv, wt, hc, hs):
+                di, hc, hs, wd = raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb,
+                                                False, 0.0, 0.0, persp, mc.endpoint, fo,
+                                                mc.levels)
+                d_int += di
+                raises += 1
+                wide += wd
+            qa, qb, kind = sa, sb, PREV_POINT
+        else:
+            kind = PREV_SKIRT
+        if t >= t_reach:
+            return hc, hs, qa, qb, kind, d_int, n, raises, wide, 1
+        idx += sigma

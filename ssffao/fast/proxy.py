@@ -1,49 +1,73 @@
-"""Stage 4 in Numba: proxy generation, one ``prange`` iteration per sweep line (bins,
-LOD levels) and per bin column (running sums).
+"""Stage 4 in Numba: proxy generation, one ``prange`` iteration per sweep line (level-0
+bins and every LOD level of that line, in one pass) and per bin column (running sums).
 
-Mirrors :mod:`ssffao.reference.proxy` (same names, same :class:`Proxy` and
-:class:`ProxyLevel` containers; the math is documented there). Level 0 is built in one
-pass over each line without storing the line's samples.
+Mirrors :mod:`ssffao.reference.proxy` (the math is documented there). The sampling kernel
+reads the running sums in one flat float64 array ``data`` of rows ``(sum a, sum b,
+count, h_full)``: row ``off[l] + k * (n_lines + 1) + i`` holds the sums over lines
+``0 .. i - 1`` of bin ``k`` of level ``l`` (``i = 0 .. n_lines``), so one sector average
+reads two rows of one bin's column, and receivers of neighbouring lines read neighbouring
+rows.
+:func:`build_proxy` returns the reference's :class:`~ssffao.reference.proxy.Proxy`
+(per-level points, valid flags, supports, sums and counts) for tests and porters.
 """
 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
 
-from .config import JIT, PARALLEL
 from ..gbuffer import GBuffer
 from ..reference.proxy import (Proxy, ProxyLevel, SweepGrid, n_levels,  # noqa: F401
                                sweep_grid)
 from ..settings import Settings
+from .config import INLINE, JIT, PARALLEL
+from .constants import camera_constants
 from .sheet import sample_sheet, sheet_param
-from .slices import camera_args, rho_kappa, ray_xy, t_hat
+from .slices import ray_xy, t_axis_jit
 
-__all__ = ["SweepGrid", "ProxyLevel", "Proxy", "sweep_grid", "n_levels", "line_samples",
-           "proxy_bins", "proxy_lod", "running_sums", "sector_average", "build_proxy",
-           "PackedProxy", "pack_proxy", "bound_table", "window_box"]
+__all__ = ["SweepGrid", "ProxyLevel", "Proxy", "ProxyC", "sweep_grid", "n_levels",
+           "line_samples", "proxy_bins", "proxy_lod", "running_sums", "sector_average",
+           "build_proxy", "build_packed", "sector_sums"]
 
-_PAR = PARALLEL
+ProxyC = namedtuple("ProxyC", [
+    "data",      # (rows, 4) float64: running (sum a, sum b, count) over lines, full window
+    "off",       # (L,) int64: first row of each level
+    "nb",        # (L,) int64: bins per line of each level
+    "k0",        # (L,) int64: index of each level's first bin
+    "n_lines",   # sweep lines
+])
 
 
-@numba.njit(**_PAR)
-def _line_samples(q, persp, fx, fy, sx, sy, cx, cy, alpha, line0, m0, a, b, valid):
+@numba.njit(**JIT)
+def line_ray(cam, thx, thy, ca, sa, li):
+    """The in-plane ray of sweep line ``li`` (its centre coordinate across, ``l + 1/2``):
+    ``(rho at s = 0, kappa)``; at along-coordinate ``s`` the ray is
+    ``(rho_0 + s |T|, kappa)`` (``kappa`` is constant along a line)."""
+    rx, ry = ray_xy(cam, -li * sa, li * ca)
+    rho = rx * thx + ry * thy
+    if not cam.persp:
+        return rho, 1.0
+    q = thx * ry - thy * rx
+    return rho, math.sqrt(1.0 + q * q)
+
+
+@numba.njit(**PARALLEL)
+def _line_samples(q, cam, alpha, line0, m0, a, b, valid):
     nl, ns = a.shape
-    ca, sa_ = math.cos(alpha), math.sin(alpha)
-    thx, thy, _ = t_hat(persp, fx, fy, sx, sy, alpha)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    thx, thy, tlen = t_axis_jit(cam, alpha)
     for i in numba.prange(nl):
         li = line0 + i + 0.5
+        rho0, kappa = line_ray(cam, thx, thy, ca, sa, li)
         for k in range(ns):
             s = m0 + k + 0.5
-            u = s * ca - li * sa_
-            v = s * sa_ + li * ca
-            d = sample_sheet(q, persp, u, v)
+            d = sample_sheet(q, cam.persp, s * ca - li * sa, s * sa + li * ca)
             if d < math.inf:
-                rx, ry = ray_xy(persp, fx, fy, sx, sy, cx, cy, u, v)
-                rho, kappa = rho_kappa(persp, rx, ry, thx, thy)
-                if persp:
+                rho = rho0 + s * tlen
+                if cam.persp:
                     a[i, k], b[i, k] = d * rho, d * kappa
                 else:
                     a[i, k], b[i, k] = rho, d
@@ -58,317 +82,317 @@ def line_samples(gbuffer: GBuffer, grid: SweepGrid):
     a = np.empty((grid.n_lines, grid.n_steps))
     b = np.empty_like(a)
     valid = np.empty(a.shape, bool)
-    cam = camera_args(gbuffer.camera)
-    _line_samples(sheet_param(gbuffer.depth, cam[0]), *cam, grid.alpha, grid.line0, grid.m0,
+    cam = camera_constants(gbuffer.camera)
+    _line_samples(sheet_param(gbuffer.depth, cam.persp), cam, grid.alpha, grid.line0, grid.m0,
                   a, b, valid)
     return a, b, valid
 
 
-@numba.njit(inline="always", **JIT)
-def _support_end_point(points, valid, support, i, k, sb, cb):
-    """Two views: the end point of bin ``(i, k)``, where its support lines
-    ``a sin(beta) - b cos(beta) = m+`` and ``-a sin(beta) - b cos(beta) = m-`` meet; an
-    empty bin's support is zeroed."""
-    if valid[i, k]:
-        mp, mm = support[i, k, 0], support[i, k, 1]
-        points[i, k, 0] = (mp - mm) / (2 * sb)
-        points[i, k, 1] = -(mp + mm) / (2 * cb)
-    else:
-        support[i, k, 0] = 0.0
-        support[i, k, 1] = 0.0
+@numba.njit(**JIT)
+def _end_point(mp, mm, sb, cb):
+    """Two views: where the support lines ``a sin(beta) - b cos(beta) = m+`` and
+    ``-a sin(beta) - b cos(beta) = m-`` meet."""
+    return (mp - mm) / (2 * sb), -(mp + mm) / (2 * cb)
 
 
-@numba.njit(**_PAR)
-def _bins_level0(q, persp, fx, fy, sx, sy, cx, cy, alpha, line0, m0, n_steps, b0, k0, views,
-                 tilt, m_lo, m_hi, points, valid, support):
-    nl, nb = valid.shape
-    ca, sa_ = math.cos(alpha), math.sin(alpha)
-    thx, thy, _ = t_hat(persp, fx, fy, sx, sy, alpha)
+@numba.njit(**PARALLEL)
+def _build_lines(q, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, lev_off,
+                 lev_nb, lev_k0, points, valid, support):
+    """Per sweep line: level-0 bins from the sheet samples of steps ``m_lo .. m_hi - 1``,
+    then every coarser level from its finer one. ``points[i, lev_off[l] + k]``."""
+    nl = points.shape[0]
+    n_lev = lev_off.shape[0]
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    thx, thy, tlen = t_axis_jit(cam, alpha)
     sb, cb = math.sin(tilt), math.cos(tilt)
+    k0 = lev_k0[0]
     for i in numba.prange(nl):
         li = line0 + i + 0.5
-        for kb in range(nb):
+        rho0, kappa = line_ray(cam, thx, thy, ca, sa, li)
+        for kb in range(points.shape[1]):
             valid[i, kb] = False
             points[i, kb, 0] = 0.0
             points[i, kb, 1] = 0.0
-            support[i, kb, 0] = -math.inf
-            support[i, kb, 1] = -math.inf
+            if views == 2:
+                support[i, kb, 0] = -math.inf
+                support[i, kb, 1] = -math.inf
         lo = max(m0, m_lo[i])
-        hi = min(m0 + n_steps, m_hi[i])
-        for m in range(lo, hi):
-            s = m + 0.5
-            u = s * ca - li * sa_
-            v = s * sa_ + li * ca
-            d = sample_sheet(q, persp, u, v)
-            if not (d < math.inf):
-                continue
-            rx, ry = ray_xy(persp, fx, fy, sx, sy, cx, cy, u, v)
-            rho, kappa = rho_kappa(persp, rx, ry, thx, thy)
-            if persp:
-                pa, pb = d * rho, d * kappa
-            else:
-                pa, pb = rho, d
-            kb = m // b0 - k0
-            if views == 1:
-                if (not valid[i, kb]) or pb < points[i, kb, 1]:
-                    points[i, kb, 0] = pa
-                    points[i, kb, 1] = pb
-            else:
-                pp = pa * sb - pb * cb
-                pm = -pa * sb - pb * cb
-                if pp > support[i, kb, 0]:
-                    support[i, kb, 0] = pp
-                if pm > support[i, kb, 1]:
-                    support[i, kb, 1] = pm
-            valid[i, kb] = True
+        hi = min(m_end, m_hi[i])
+        if lo < hi:
+            kb = lo // b0 - k0
+            rem = lo - (lo // b0) * b0
+            for m in range(lo, hi):
+                s = m + 0.5
+                d = sample_sheet(q, cam.persp, s * ca - li * sa, s * sa + li * ca)
+                if d < math.inf:
+                    rho = rho0 + s * tlen
+                    if cam.persp:
+                        pa, pb = d * rho, d * kappa
+                    else:
+                        pa, pb = rho, d
+                    if views == 1:
+                        if (not valid[i, kb]) or pb < points[i, kb, 1]:
+                            points[i, kb, 0] = pa
+                            points[i, kb, 1] = pb
+                    else:
+                        pp = pa * sb - pb * cb
+                        pm = -pa * sb - pb * cb
+                        if pp > support[i, kb, 0]:
+                            support[i, kb, 0] = pp
+                        if pm > support[i, kb, 1]:
+                            support[i, kb, 1] = pm
+                    valid[i, kb] = True
+                rem += 1
+                if rem == b0:
+                    rem = 0
+                    kb += 1
+        for lv in range(1, n_lev):
+            fo_, fn = lev_off[lv - 1], lev_nb[lv - 1]
+            co, cn = lev_off[lv], lev_nb[lv]
+            shift = lev_k0[lv - 1] - 2 * lev_k0[lv]     # 0 or 1
+            for k in range(cn):
+                for c in range(2):
+                    f = 2 * k + c - shift
+                    if f < 0 or f >= fn or not valid[i, fo_ + f]:
+                        continue
+                    if views == 1:
+                        if (not valid[i, co + k]) or points[i, fo_ + f, 1] < points[i, co + k, 1]:
+                            points[i, co + k, 0] = points[i, fo_ + f, 0]
+                            points[i, co + k, 1] = points[i, fo_ + f, 1]
+                    else:
+                        support[i, co + k, 0] = max(support[i, co + k, 0], support[i, fo_ + f, 0])
+                        support[i, co + k, 1] = max(support[i, co + k, 1], support[i, fo_ + f, 1])
+                    valid[i, co + k] = True
         if views == 2:
-            for kb in range(nb):
-                _support_end_point(points, valid, support, i, kb, sb, cb)
+            for kb in range(points.shape[1]):
+                if valid[i, kb]:
+                    points[i, kb, 0], points[i, kb, 1] = _end_point(support[i, kb, 0],
+                                                                    support[i, kb, 1], sb, cb)
+                else:
+                    support[i, kb, 0] = 0.0
+                    support[i, kb, 1] = 0.0
 
 
-def proxy_bins(gbuffer: GBuffer, grid: SweepGrid, b0: int, views: int = 1,
-               tilt_deg: float = 15.0, m_range=None) -> ProxyLevel:
-    """Level 0 of one orientation (the reference's :func:`proxy_bins` of
-    :func:`line_samples`). ``m_range = (m_lo, m_hi)`` per line restricts the steps built
-    (unreachable segments are skipped)."""
-    k0 = grid.m0 // b0
-    nb = (grid.m0 + grid.n_steps - 1) // b0 - k0 + 1
-    points = np.empty((grid.n_lines, nb, 2))
-    valid = np.empty((grid.n_lines, nb), bool)
-    support = np.empty((grid.n_lines, nb, 2))
+@numba.njit(**PARALLEL)
+def _running_sums(points, valid, lev_off, lev_nb, data_off, data):
+    """Row ``data_off[l] + k * (nl + 1) + i`` of ``data`` = ``(sum a, sum b, count)`` over
+    lines ``< i`` of bin ``k`` of level ``l``, and in its last column the largest half-width
+    ``h`` for which lines ``i - h .. i + h`` all have data (``-1``: line ``i`` has none)."""
+    nl = points.shape[0]
+    total = points.shape[1]
+    for col in numba.prange(total):
+        lv = 0
+        while lv + 1 < lev_off.shape[0] and lev_off[lv + 1] <= col:
+            lv += 1
+        k = col - lev_off[lv]
+        nb = 1                          # rows of one column are consecutive
+        base = data_off[lv] + k * (nl + 1)
+        sa = 0.0
+        sb = 0.0
+        cnt = 0.0
+        data[base, 0] = 0.0
+        data[base, 1] = 0.0
+        data[base, 2] = 0.0
+        run = 0.0                       # valid lines ending at line i (from below)
+        for i in range(nl):
+            r = base + i * nb
+            if valid[i, col]:
+                sa += points[i, col, 0]
+                sb += points[i, col, 1]
+                cnt += 1.0
+                run += 1.0
+            else:
+                run = 0.0
+            data[r, 3] = run
+            r1 = r + nb
+            data[r1, 0] = sa
+            data[r1, 1] = sb
+            data[r1, 2] = cnt
+        data[base + nl * nb, 3] = -1.0
+        run = 0.0                       # ... and from above: h = min(below, above) - 1
+        for i in range(nl - 1, -1, -1):
+            r = base + i * nb
+            run = run + 1.0 if valid[i, col] else 0.0
+            data[r, 3] = min(data[r, 3], run) - 1.0
+
+
+def _level_layout(grid: SweepGrid, b0: int, levels: int):
+    """``(off, nb, k0)`` of each level's bins within a line's flat bin array."""
+    k0 = [grid.m0 // b0]
+    nb = [(grid.m0 + grid.n_steps - 1) // b0 - k0[0] + 1]
+    for _ in range(1, levels):
+        k = k0[-1] // 2
+        nb.append((k0[-1] + nb[-1] - 1) // 2 - k + 1)
+        k0.append(k)
+    nb = np.array(nb, np.int64)
+    off = np.concatenate([[0], np.cumsum(nb)[:-1]]).astype(np.int64)
+    return off, nb, np.array(k0, np.int64)
+
+
+def _build(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: int, m_range,
+           q=None):
+    cam = camera_constants(gbuffer.camera)
+    if q is None:
+        q = sheet_param(gbuffer.depth, cam.persp)
+    off, nb, k0 = _level_layout(grid, settings.b0, levels)
+    total = int(nb.sum())
+    points = np.empty((grid.n_lines, total, 2))
+    valid = np.empty((grid.n_lines, total), bool)
+    support = np.empty((grid.n_lines, total, 2) if settings.views == 2 else (1, 1, 2))
     if m_range is None:
         m_lo = np.full(grid.n_lines, grid.m0, np.int64)
         m_hi = np.full(grid.n_lines, grid.m0 + grid.n_steps, np.int64)
     else:
         m_lo, m_hi = (np.ascontiguousarray(x, np.int64) for x in m_range)
-    cam = camera_args(gbuffer.camera)
-    _bins_level0(sheet_param(gbuffer.depth, cam[0]), *cam, grid.alpha, grid.line0, grid.m0,
-                 grid.n_steps, b0, k0, views, math.radians(tilt_deg), m_lo, m_hi, points,
-                 valid, support)
-    return ProxyLevel(0, b0, k0, points, valid, support if views == 2 else None)
+    _build_lines(q, cam, grid.alpha, grid.line0, grid.m0, grid.m0 + grid.n_steps,
+                 settings.b0, settings.views, math.radians(settings.view_tilt_deg), m_lo,
+                 m_hi, off, nb, k0, points, valid, support)
+    return off, nb, k0, points, valid, support
 
 
-@numba.njit(**_PAR)
-def _lod(fine_points, fine_valid, fine_support, off, views, tilt, points, valid, support):
-    nl, nb = valid.shape
-    nf = fine_valid.shape[1]
-    sb, cb = math.sin(tilt), math.cos(tilt)
-    for i in numba.prange(nl):
-        for k in range(nb):
-            valid[i, k] = False
-            points[i, k, 0] = 0.0
-            points[i, k, 1] = 0.0
-            support[i, k, 0] = -math.inf
-            support[i, k, 1] = -math.inf
-            for c in range(2):
-                f = 2 * k + c - off
-                if f < 0 or f >= nf or not fine_valid[i, f]:
-                    continue
-                if views == 1:
-                    if (not valid[i, k]) or fine_points[i, f, 1] < points[i, k, 1]:
-                        points[i, k, 0] = fine_points[i, f, 0]
-                        points[i, k, 1] = fine_points[i, f, 1]
-                else:
-                    support[i, k, 0] = max(support[i, k, 0], fine_support[i, f, 0])
-                    support[i, k, 1] = max(support[i, k, 1], fine_support[i, f, 1])
-                valid[i, k] = True
-            if views == 2:
-                _support_end_point(points, valid, support, i, k, sb, cb)
-
-
-def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> ProxyLevel:
-    """Same as :func:`ssffao.reference.proxy.proxy_lod`."""
-    k0 = fine.k0 // 2
-    nb = (fine.k0 + fine.n_bins - 1) // 2 - k0 + 1
-    nl = fine.points.shape[0]
-    off = fine.k0 - 2 * k0
-    points = np.empty((nl, nb, 2))
-    valid = np.empty((nl, nb), bool)
-    support = np.empty((nl, nb, 2))
-    fs = fine.support if fine.support is not None else np.zeros((nl, fine.n_bins, 2))
-    _lod(fine.points, fine.valid, fs, off, views, math.radians(tilt_deg), points, valid,
-         support)
-    return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid,
-                      support if views == 2 else None)
-
-
-@numba.njit(**_PAR)
-def _running_sums(points, valid, sums, counts):
-    nl, nb = valid.shape
-    for k in numba.prange(nb):
-        sa = 0.0
-        sb = 0.0
-        cnt = 0
-        sums[0, k, 0] = 0.0
-        sums[0, k, 1] = 0.0
-        counts[0, k] = 0
-        for i in range(nl):
-            if valid[i, k]:
-                sa += points[i, k, 0]
-                sb += points[i, k, 1]
-                cnt += 1
-            sums[i + 1, k, 0] = sa
-            sums[i + 1, k, 1] = sb
-            counts[i + 1, k] = cnt
-
-
-def running_sums(level: ProxyLevel) -> ProxyLevel:
-    """Same as :func:`ssffao.reference.proxy.running_sums` (float64 sums)."""
-    nl, nb = level.valid.shape
-    level.sums = np.empty((nl + 1, nb, 2))
-    level.counts = np.empty((nl + 1, nb), np.int64)
-    _running_sums(level.points, level.valid, level.sums, level.counts)
-    return level
+def build_packed(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: int, *,
+                 m_range=None, q=None) -> ProxyC:
+    """The proxy of one orientation as the sampling kernel reads it: ``levels`` LOD levels
+    (1 without LOD), steps ``m_range = (m_lo, m_hi)`` per line (default: all)."""
+    off, nb, k0, points, valid, _ = _build(gbuffer, settings, grid, levels, m_range, q)
+    data_off = np.concatenate([[0], np.cumsum(nb * (grid.n_lines + 1))[:-1]]).astype(np.int64)
+    data = np.empty((int((nb * (grid.n_lines + 1)).sum()), 4))
+    _running_sums(points, valid, off, nb, data_off, data)
+    return ProxyC(data, data_off, nb, k0, int(grid.n_lines))
 
 
 def build_proxy(gbuffer: GBuffer, settings: Settings, alpha: float, *, max_level=None,
                 m_range=None) -> Proxy:
     """Same as :func:`ssffao.reference.proxy.build_proxy`; ``max_level`` caps the LOD
-    levels and ``m_range`` the steps per line (skips of unreachable work)."""
+    levels and ``m_range`` the steps per line."""
     grid = sweep_grid(gbuffer.shape, alpha)
-    level = proxy_bins(gbuffer, grid, settings.b0, settings.views, settings.view_tilt_deg,
-                       m_range)
-    levels = [running_sums(level)]
-    if settings.lod:
-        top = n_levels(gbuffer.shape, settings.b0)
-        if max_level is not None:
-            top = min(top, max_level + 1)
-        for _ in range(1, top):
-            level = proxy_lod(level, settings.views, settings.view_tilt_deg)
-            levels.append(running_sums(level))
+    top = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
+    if max_level is not None:
+        top = min(top, max_level + 1)
+    off, nb, k0, points, valid, support = _build(gbuffer, settings, grid, top, m_range)
+    levels = []
+    for lv in range(top):
+        sl = slice(off[lv], off[lv] + nb[lv])
+        levels.append(running_sums(ProxyLevel(
+            lv, settings.b0 << lv, int(k0[lv]), np.ascontiguousarray(points[:, sl]),
+            np.ascontiguousarray(valid[:, sl]),
+            np.ascontiguousarray(support[:, sl]) if settings.views == 2 else None)))
     return Proxy(grid, levels)
 
 
-class PackedProxy:
-    """The proxy's running sums flattened for the sampling kernel: entry
-    ``off[l] + line * nb[l] + bin`` of ``sums`` (``(total, 2)``) and ``counts``."""
-
-    def __init__(self, proxy: Proxy):
-        self.grid = proxy.grid
-        nl1 = proxy.grid.n_lines + 1
-        self.nb = np.array([lv.n_bins for lv in proxy.levels], np.int64)
-        self.k0 = np.array([lv.k0 for lv in proxy.levels], np.int64)
-        self.off = np.concatenate([[0], np.cumsum(self.nb * nl1)[:-1]]).astype(np.int64)
-        self.sums = np.ascontiguousarray(
-            np.concatenate([lv.sums.reshape(-1, 2) for lv in proxy.levels]))
-        self.counts = np.ascontiguousarray(
-            np.concatenate([lv.counts.reshape(-1) for lv in proxy.levels]), dtype=np.int32)
-        self.n_levels = len(proxy.levels)
+def proxy_bins(gbuffer: GBuffer, grid: SweepGrid, b0: int, views: int = 1,
+               tilt_deg: float = 15.0, m_range=None) -> ProxyLevel:
+    """Level 0 of one orientation (the reference's :func:`proxy_bins` of
+    :func:`line_samples`)."""
+    s = Settings(b0=b0, views=views, view_tilt_deg=tilt_deg, lod=False)
+    _, nb, k0, points, valid, support = _build(gbuffer, s, grid, 1, m_range)
+    return ProxyLevel(0, b0, int(k0[0]), points, valid, support if views == 2 else None)
 
 
-def pack_proxy(proxy: Proxy) -> PackedProxy:
-    return PackedProxy(proxy)
+def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> ProxyLevel:
+    """Same as :func:`ssffao.reference.proxy.proxy_lod`: ``fine`` as the level-0 bins of a
+    two-level layout, the coarser level built by the line kernel."""
+    nl = fine.points.shape[0]
+    k0 = fine.k0 // 2
+    nb = (fine.k0 + fine.n_bins - 1) // 2 - k0 + 1
+    points = np.empty((nl, nb, 2))
+    valid = np.empty((nl, nb), bool)
+    support = np.empty((nl, nb, 2))
+    fine_support = fine.support if fine.support is not None else np.zeros((nl, fine.n_bins, 2))
+    _lod(fine.points, fine.valid, fine_support, views, math.radians(tilt_deg),
+         fine.k0 - 2 * k0, points, valid, support)
+    return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid,
+                      support if views == 2 else None)
 
 
 @numba.njit(**JIT)
-def sector_average_packed(sums, counts, off, nb_l, nl, line, k, h):
-    """Centred, shrinking sector average (see the reference). Returns ``(a, b, ok)``."""
-    if line < 0 or line >= nl or k < 0 or k >= nb_l:
-        return 0.0, 0.0, False
-    base = off + k
-    # the full window first: with no sky it is the only read
-    hh = h
-    if line - hh < 0:
-        hh = line
-    if line + hh + 1 > nl:
-        hh = nl - line - 1
-    lo_i = base + (line - hh) * nb_l
-    hi_i = base + (line + hh + 1) * nb_l
-    if hh < h or counts[hi_i] - counts[lo_i] != 2 * hh + 1:
-        lo = -1
-        hi = hh
-        while lo < hi:
-            mid = (lo + hi + 1) // 2
-            a_i = base + (line - mid) * nb_l
-            b_i = base + (line + mid + 1) * nb_l
-            if counts[b_i] - counts[a_i] == 2 * mid + 1:
-                lo = mid
-            else:
-                hi = mid - 1
-        if lo < 0:
-            return 0.0, 0.0, False
-        hh = lo
-        lo_i = base + (line - hh) * nb_l
-        hi_i = base + (line + hh + 1) * nb_l
-    n = 2 * hh + 1
-    return ((sums[hi_i, 0] - sums[lo_i, 0]) / n, (sums[hi_i, 1] - sums[lo_i, 1]) / n, True)
+def _lod(fp, fv, fs, views, tilt, shift, points, valid, support):
+    """The next coarser level alone (as :func:`_build_lines` forms it per line)."""
+    nl, nb = valid.shape
+    nf = fv.shape[1]
+    sb, cb = math.sin(tilt), math.cos(tilt)
+    for i in range(nl):
+        for c_ in range(nb):
+            k = c_
+            valid[i, c_] = False
+            points[i, c_, 0] = 0.0
+            points[i, c_, 1] = 0.0
+            support[i, c_, 0] = -math.inf
+            support[i, c_, 1] = -math.inf
+            for c in range(2):
+                f = 2 * k + c - shift
+                if f < 0 or f >= nf or not fv[i, f]:
+                    continue
+                if views == 1:
+                    if (not valid[i, c_]) or fp[i, f, 1] < points[i, c_, 1]:
+                        points[i, c_, 0] = fp[i, f, 0]
+                        points[i, c_, 1] = fp[i, f, 1]
+                else:
+                    support[i, c_, 0] = max(support[i, c_, 0], fs[i, f, 0])
+                    support[i, c_, 1] = max(support[i, c_, 1], fs[i, f, 1])
+                valid[i, c_] = True
+            if views == 2:
+                if valid[i, c_]:
+                    points[i, c_, 0], points[i, c_, 1] = _end_point(support[i, c_, 0],
+                                                                    support[i, c_, 1], sb, cb)
+                else:
+                    support[i, c_, 0] = 0.0
+                    support[i, c_, 1] = 0.0
+
+
+def running_sums(level: ProxyLevel) -> ProxyLevel:
+    """Same as :func:`ssffao.reference.proxy.running_sums` (float64 sums)."""
+    nl, nb = level.valid.shape
+    data = np.empty(((nl + 1) * nb, 4))
+    _running_sums(np.ascontiguousarray(level.points), np.ascontiguousarray(level.valid),
+                  np.zeros(1, np.int64), np.array([nb], np.int64), np.zeros(1, np.int64), data)
+    data = data.reshape(nb, nl + 1, 4).transpose(1, 0, 2)
+    level.sums = np.ascontiguousarray(data[..., :2])
+    level.counts = np.ascontiguousarray(data[..., 2].astype(np.int64))
+    return level
+
+
+@numba.njit(**INLINE)
+def sector_sums(data, base, nb, nl, line, k, h):
+    """Sums over the centred, shrinking sector window (see
+    :func:`ssffao.reference.proxy.sector_average`) of bin ``k`` of the level whose rows
+    start at ``base``: ``(sum a, sum b, n)``, ``n = 2 h' + 1`` lines (0: no data).
+
+    The shrink is exact and O(1): the largest half-width with data on every line is
+    stored per line (``data[..., 3]``), and ``h' = min(h, that)`` is what the
+    reference's search finds (a window with data everywhere stays so when it shrinks)."""
+    if line < 0 or line >= nl or k < 0 or k >= nb:
+        return 0.0, 0.0, 0
+    base = base + k * (nl + 1) + line
+    lo_i = base - h
+    hi_i = base + h + 1
+    if line - h < 0 or line + h >= nl or data[hi_i, 2] - data[lo_i, 2] != 2 * h + 1:
+        hh = int(data[base, 3])
+        if hh < 0:
+            return 0.0, 0.0, 0
+        if hh < h:
+            h = hh
+        lo_i = base - h
+        hi_i = base + h + 1
+    return data[hi_i, 0] - data[lo_i, 0], data[hi_i, 1] - data[lo_i, 1], 2 * h + 1
 
 
 def sector_average(level: ProxyLevel, line, bin_, half_width):
     """Same as :func:`ssffao.reference.proxy.sector_average`."""
     nl = level.valid.shape[0]
     nb = level.n_bins
-    sums = np.ascontiguousarray(level.sums.reshape(-1, 2))
-    counts = np.ascontiguousarray(level.counts.reshape(-1), dtype=np.int32)
+    data = np.empty(((nl + 1) * nb, 4))
+    _running_sums(np.ascontiguousarray(level.points), np.ascontiguousarray(level.valid),
+                  np.zeros(1, np.int64), np.array([nb], np.int64), np.zeros(1, np.int64), data)
     line = np.asarray(line, np.int64)
     bin_ = np.asarray(bin_, np.int64)
     half_width = np.broadcast_to(np.asarray(half_width, np.int64), line.shape)
     out = np.zeros(line.shape + (2,))
     ok = np.zeros(line.shape, bool)
     for i in range(line.size):
-        a, b, good = sector_average_packed(sums, counts, 0, nb, nl, int(line.flat[i]),
-                                           int(bin_.flat[i]), int(half_width.flat[i]))
-        out.reshape(-1, 2)[i] = a, b
-        ok.flat[i] = good
+        sa, sb, n = sector_sums(data, 0, nb, nl, int(line.flat[i]), int(bin_.flat[i]),
+                                int(half_width.flat[i]))
+        if n > 0:
+            out.reshape(-1, 2)[i] = sa / n, sb / n
+            ok.flat[i] = True
     return out, ok
-
-
-def bound_table(proxy: Proxy):
-    """For the convergence skip: per line and coarsest-level bin, the box that holds every
-    end point still ahead, as a sparse table over lines (range queries in O(1)).
-
-    ``table[sense, j, line, bin] = (min b, min a, max a)`` over lines
-    ``[line, line + 2**j)``, over the end points of *every* level inside the coarsest
-    level's bins from ``bin`` on (``sense = 0``, marching along ``e``) or up to ``bin``
-    (``sense = 1``). A sector average is a mean of one level's end points, so it lies in
-    the box (two-view end points of a coarse bin can sit above and beside its fine ones,
-    hence every level). Returns ``(table, size, k0)`` of the coarsest level."""
-    top = proxy.levels[-1]
-    nl, nb = top.valid.shape
-    top_l = top.level
-    b = np.full((nl, nb), np.inf)
-    a_lo = np.full((nl, nb), np.inf)
-    a_hi = np.full((nl, nb), -np.inf)
-    for lv in proxy.levels:
-        k = lv.k0 + np.arange(lv.n_bins)
-        coarse = (k >> (top_l - lv.level)) - top.k0
-        pb = np.where(lv.valid, lv.points[..., 1], np.inf)
-        pa = lv.points[..., 0]
-        lo = np.where(lv.valid, pa, np.inf)
-        hi = np.where(lv.valid, pa, -np.inf)
-        for arr, vals, op in ((b, pb, np.minimum), (a_lo, lo, np.minimum), (a_hi, hi, np.maximum)):
-            out = arr.T.copy()
-            op.at(out, coarse, vals.T)
-            arr[:] = out.T
-    base = np.empty((2, nl, nb, 3))
-    # sense 0: suffix over bins (bins >= k); sense 1: prefix (bins <= k)
-    for sense, rev in ((0, True), (1, False)):
-        sl = (slice(None), slice(None, None, -1)) if rev else (slice(None), slice(None))
-        base[sense, ..., 0] = np.minimum.accumulate(b[sl], axis=1)[sl]
-        base[sense, ..., 1] = np.minimum.accumulate(a_lo[sl], axis=1)[sl]
-        base[sense, ..., 2] = np.maximum.accumulate(a_hi[sl], axis=1)[sl]
-    n_log = max(1, int(nl).bit_length())
-    table = np.empty((2, n_log, nl, nb, 3))
-    table[:, 0] = base
-    for j in range(1, n_log):
-        half = 1 << (j - 1)
-        prev = table[:, j - 1]
-        cur = prev.copy()
-        cur[:, :nl - half, :, 0] = np.minimum(prev[:, :nl - half, :, 0], prev[:, half:, :, 0])
-        cur[:, :nl - half, :, 1] = np.minimum(prev[:, :nl - half, :, 1], prev[:, half:, :, 1])
-        cur[:, :nl - half, :, 2] = np.maximum(prev[:, :nl - half, :, 2], prev[:, half:, :, 2])
-        table[:, j] = cur
-    return np.ascontiguousarray(table), top.size, top.k0
-
-
-@numba.njit(**JIT)
-def window_box(table, sense, lo, hi, k):
-    """``(min b, min a, max a)`` over lines ``lo..hi`` (inclusive) at coarse bin ``k``."""
-    j = 0
-    while (2 << j) <= hi - lo + 1:
-        j += 1
-    r = hi - (1 << j) + 1
-    b = min(table[sense, j, lo, k, 0], table[sense, j, r, k, 0])
-    a0 = min(table[sense, j, lo, k, 1], table[sense, j, r, k, 1])
-    a1 = max(table[sense, j, lo, k, 2], table[sense, j, r, k, 2])
-    return b, a0, a1

@@ -1,14 +1,13 @@
-"""Stage 2 in Numba: slice frames, the horizon update and its integral, slice weights.
+"""Stage 2 in Numba: slice frames, the horizon test, the raise integral, slice weights.
 
-Mirrors :mod:`ssffao.reference.slices`; the math is documented there. Differences that
-matter for speed, not results:
+Mirrors :mod:`ssffao.reference.slices`, where the math is derived; the functions here
+are the per-receiver forms a shader would use. A receiver-direction's march keeps its
+state in scalars: the horizon unit vector ``(hc, hs) = (cos theta_h, sin theta_h)``, the
+previous sample ``Q = (qa, qb)`` and its ``kind`` (``PREV_*``), and the integral.
 
-* the raise test ``w . V > cot(theta_h) (w . t)`` uses the stored ``cot`` (no division),
-  as in the reference;
-* the state of one receiver-direction lives in a small float64 array (see ``ST_*``).
-
-Everything is float64: the horizon angles of far, nearly grazing samples and the
-running sums of the proxy need it, and on this CPU float32 is not faster in scalar code.
+A frame ``fr`` is the tuple ``(pa, pb, va, vb, ta, tb, c, s)``: the receiver ``P`` in its
+slice plane, the unit vectors ``V`` (to the camera) and ``t`` (along the half-direction),
+and the normal's components ``c = n . V``, ``s = n . t``.
 """
 
 from __future__ import annotations
@@ -18,344 +17,393 @@ import math
 import numba
 import numpy as np
 
-from .config import JIT, PARALLEL
-from ..falloff import falloff_eval
-from ..reference.slices import (CLIP_EPS, NARROW_SIN, directions,  # noqa: F401
-                                orientation_of)
+from ..falloff import RATIONAL, falloff_eval
+from ..reference.slices import (CLIP_EPS, NARROW_SIN, PREV_NONE, PREV_POINT,  # noqa: F401
+                                PREV_SKIRT, directions, orientation_of, t_axis)
+from .config import INLINE, JIT, PARALLEL
 
-__all__ = ["directions", "orientation_of", "slice_weights", "quadrature_levels"]
-
-PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
-
-# state vector of one receiver-direction
-ST_PA, ST_PB, ST_VA, ST_VB, ST_TA, ST_TB, ST_C, ST_S = range(8)
-ST_COT, ST_HC, ST_HS, ST_QA, ST_QB, ST_KIND, ST_INT = range(8, 15)
-ST_SIZE = 15
-
-_JIT = JIT
+__all__ = ["directions", "orientation_of", "quadrature_levels", "receiver_frame",
+           "start_horizon", "above_horizon", "raise_interval", "slice_weights",
+           "PREV_NONE", "PREV_POINT", "PREV_SKIRT"]
 
 
 def quadrature_levels(nodes: int) -> int:
-    """Bisection levels of a composite midpoint rule with ``nodes`` nodes (a power of 2)."""
+    """Halvings of a composite midpoint rule with ``nodes`` nodes (a power of 2)."""
     levels = int(nodes).bit_length() - 1
     if 1 << levels != nodes:
         raise ValueError(f"quadrature nodes must be a power of 2, got {nodes}")
     return levels
 
 
-@numba.njit(inline="always", **_JIT)
-def t_hat(persp, fx, fy, sx, sy, alpha):
-    if persp:
-        tx, ty = math.cos(alpha) / fx, -math.sin(alpha) / fy
-    else:
-        tx, ty = math.cos(alpha) * sx, -math.sin(alpha) * sy
-    n = math.sqrt(tx * tx + ty * ty)
-    return tx / n, ty / n, n
+@numba.njit(**JIT)
+def ray_xy(cam, u, v):
+    """``(x/d, y/d)`` (perspective) or ``(x, y)`` (orthographic) of screen point ``(u, v)``."""
+    if cam.persp:
+        return (u - cam.cx) / cam.fx, -(v - cam.cy) / cam.fy
+    return (u - cam.cx) * cam.sx, -(v - cam.cy) * cam.sy
 
 
-@numba.njit(inline="always", **_JIT)
-def ray_xy(persp, fx, fy, sx, sy, cx, cy, u, v):
-    if persp:
-        return (u - cx) / fx, -(v - cy) / fy
-    return (u - cx) * sx, -(v - cy) * sy
-
-
-@numba.njit(inline="always", **_JIT)
+@numba.njit(**JIT)
 def rho_kappa(persp, rx, ry, thx, thy):
-    """``rho = r . T^`` and ``kappa = sqrt(1 + q^2)`` (1 for orthographic)."""
+    """``rho = r . T^`` and ``kappa = sqrt(1 + q^2)``, ``q = T^ x r`` (1 for orthographic)."""
     rho = rx * thx + ry * thy
     if not persp:
         return rho, 1.0
-    qx, qy = rx - rho * thx, ry - rho * thy
-    return rho, math.sqrt(1.0 + qx * qx + qy * qy)
+    q = thx * ry - thy * rx
+    return rho, math.sqrt(1.0 + q * q)
 
 
-@numba.njit(inline="always", **_JIT)
-def plane_point(persp, rho, kappa, d):
-    """In-plane ``(a, b)`` of a point at depth ``d`` with ``rho``, ``kappa``."""
-    if persp:
-        return d * rho, d * kappa
-    return rho, d
+@numba.njit(**JIT)
+def receiver_frame(cam, thx, thy, u, v, d, nx, ny, nz):
+    """Slice frame of a receiver at pixel centre ``(u, v)``, depth ``d``, view-space normal
+    ``(nx, ny, nz)``, for the half-direction with in-plane axis ``(thx, thy)``.
 
-
-@numba.njit(**_JIT)
-def init_state(st, persp, fx, fy, sx, sy, cx, cy, alpha, u, v, d, nx, ny, nz,
-               from_receiver):
-    """Fill ``st`` with the slice frame and the start of the march of one receiver."""
-    thx, thy, _ = t_hat(persp, fx, fy, sx, sy, alpha)
-    rx, ry = ray_xy(persp, fx, fy, sx, sy, cx, cy, u, v)
-    rho, kappa = rho_kappa(persp, rx, ry, thx, thy)
-    pa, pb = plane_point(persp, rho, kappa, d)
-    if persp:
+    Returns ``(rho, kappa, fr)`` with ``fr = (pa, pb, va, vb, ta, tb, c, s)``."""
+    rx, ry = ray_xy(cam, u, v)
+    rho = rx * thx + ry * thy
+    if cam.persp:
+        q = thx * ry - thy * rx
+        kappa = math.sqrt(1.0 + q * q)
+        pa, pb = d * rho, d * kappa
         ln = math.sqrt(pa * pa + pb * pb)
         va, vb = -pa / ln, -pb / ln
-        qx, qy = rx - rho * thx, ry - rho * thy
         n_a = nx * thx + ny * thy
-        n_b = (nx * qx + ny * qy - nz) / kappa
+        n_b = (q * (ny * thx - nx * thy) - nz) / kappa
     else:
+        kappa = 1.0
+        pa, pb = rho, d
         va, vb = 0.0, -1.0
         n_a = nx * thx + ny * thy
         n_b = -nz
     ta, tb = -vb, va
     c = n_a * va + n_b * vb
     s = n_a * ta + n_b * tb
+    return rho, kappa, (pa, pb, va, vb, ta, tb, c, s)
+
+
+@numba.njit(**JIT)
+def start_horizon(c, s):
+    """The horizon at the tangent plane, ``(hc, hs) = (-s, c) / |(c, s)|``; a normal
+    perpendicular to the slice plane (``c = s = 0``) gets ``(1, 0)``: nothing in the
+    half-slice can rise above it (its cosine weight is 0 everywhere)."""
     norm = math.sqrt(c * c + s * s)
-    st[ST_PA], st[ST_PB], st[ST_VA], st[ST_VB] = pa, pb, va, vb
-    st[ST_TA], st[ST_TB], st[ST_C], st[ST_S] = ta, tb, c, s
-    st[ST_HC], st[ST_HS] = -s / norm, c / norm
-    st[ST_COT] = st[ST_HC] / st[ST_HS]
-    st[ST_INT] = 0.0
-    if from_receiver:
-        st[ST_QA], st[ST_QB], st[ST_KIND] = pa, pb, PREV_POINT
-    else:
-        st[ST_QA], st[ST_QB], st[ST_KIND] = 0.0, 0.0, PREV_NONE
+    if not norm > 0.0:
+        return 1.0, 0.0
+    return -s / norm, c / norm
 
 
-@numba.njit(inline="always", **_JIT)
-def _cross(ax, ay, bx, by):
-    return ax * by - ay * bx
+@numba.njit(**JIT)
+def above_horizon(wv, wt, hc, hs):
+    """The sample ``w = S - P`` (components along ``V`` and ``t``) raises the horizon: it
+    lies ahead (``w . t > 0``) and above ``u_h`` (``u_h x w < 0``, i.e.
+    ``w . V sin(theta_h) > cos(theta_h) w . t``)."""
+    return wt > 0.0 and wv * hs > hc * wt
 
 
-@numba.njit(inline="always", **_JIT)
-def _seg_dist(pa, pb, wa, wb, q0a, q0b, q1a, q1b):
-    ea, eb = q1a - q0a, q1b - q0b
-    den = _cross(wa, wb, ea, eb)
-    lam = 0.0
-    if den != 0.0:
-        lam = _cross(q0a - pa, q0b - pb, wa, wb) / den
-        if not (lam > 0.0):
-            lam = 0.0
-        elif lam > 1.0:
-            lam = 1.0
-    ha, hb = q0a + lam * ea - pa, q0b + lam * eb - pb
-    return math.sqrt(ha * ha + hb * hb)
-
-
-@numba.njit(inline="always", **_JIT)
-def _half_line_dist(pa, pb, wa, wb, sa, sb, da, db):
-    den = _cross(wa, wb, da, db)
-    if den == 0.0:
-        return math.inf
-    ra, rb = sa - pa, sb - pb
-    dist = _cross(ra, rb, da, db) / den
-    mu = _cross(ra, rb, wa, wb) / den
-    if dist >= 0.0 and mu >= 0.0:
-        return dist
-    return math.inf
-
-
-D_SEGMENT, D_WALL, D_SKIRT, D_END = range(4)
-
-
-@numba.njit(inline="always", **_JIT)
-def _piece(c, s, pa, pb, va, vb, ta, tb, uac, uas, ubc, ubs, mode, qa, qb, da, db, d_end,
-           code, radius, table, support, levels):
-    """Composite midpoint rule for ``F(D) g`` over the angles from unit vector ``ua`` to
-    ``ub``: ``2**levels`` nodes at the centres of equal angular cells, found by repeated
-    bisection (no trigonometry). Returns ``(sum g F, sum g)`` (see the reference)."""
-    sin_p = ubs * uac - ubc * uas
-    if not (sin_p > 0.0):
-        return 0.0, 0.0
-    cos_p = ubc * uac + ubs * uas
-    if cos_p > 0.0 and sin_p < NARROW_SIN:
-        levels = 0
-    n_nodes = 1 << levels
-    num = 0.0
-    den = 0.0
-    # cell boundaries are bisectors of bisectors: walk them with a running pair
-    for i in range(n_nodes):
-        # node i of n lies at fraction (2 i + 1) / (2 n): bisect down to it
-        lo_c, lo_s, hi_c, hi_s = uac, uas, ubc, ubs
-        lo_i, hi_i = 0, 2 * n_nodes
-        target = 2 * i + 1
-        while True:
-            mc, ms = lo_c + hi_c, lo_s + hi_s
-            lm = math.sqrt(mc * mc + ms * ms)
-            mc, ms = mc / lm, ms / lm
-            mid = (lo_i + hi_i) // 2
-            if mid == target:
-                break
-            if target < mid:
-                hi_c, hi_s, hi_i = mc, ms, mid
-            else:
-                lo_c, lo_s, lo_i = mc, ms, mid
-        oa, ob = mc * va + ms * ta, mc * vb + ms * tb
-        if mode == D_SEGMENT:
-            dist = _seg_dist(pa, pb, oa, ob, qa, qb, da, db)
-        elif mode == D_END:
-            dist = d_end
-        else:
-            dist = _half_line_dist(pa, pb, oa, ob, qa, qb, da, db)
-        g = (c * mc + s * ms) * ms
-        if g < 0.0:
-            g = 0.0
-        num += g * falloff_eval(code, radius, table, support, dist)
-        den += g
-    return num, den
-
-
-@numba.njit(inline="always", **_JIT)
+@numba.njit(**JIT)
 def _angle(sin_p, cos_p):
-    """The angle ``atan2(sin_p, cos_p)`` (series below ``NARROW_INTERVAL``)."""
+    """``atan2(sin_p, cos_p)``, by the arcsine series where it is below ``NARROW_INTERVAL``."""
     if cos_p > 0.0 and sin_p < NARROW_SIN:
         s2 = sin_p * sin_p
         return sin_p * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))))
     return math.atan2(sin_p, cos_p)
 
 
-@numba.njit(**_JIT)
-def raise_interval(st, sa, sb, wa, wb, wv, wt, persp, endpoint, clip, ea, eb, code, radius,
-                   table, support, levels):
-    """The horizon rises to ``S``: integrate the interval (see the reference) and store
-    the new horizon. Kept out of line: most samples do not raise the horizon."""
-    pa, pb = st[ST_PA], st[ST_PB]
-    va, vb, ta, tb = st[ST_VA], st[ST_VB], st[ST_TA], st[ST_TB]
-    c, s = st[ST_C], st[ST_S]
-    ln = math.sqrt(wv * wv + wt * wt)
-    usc, uss = wv / ln, wt / ln
-    uhc, uhs = st[ST_HC], st[ST_HS]
-    sin_d = uhs * usc - uhc * uss
-    cos_d = uhc * usc + uhs * uss
-    delta = _angle(sin_d, cos_d)
-    measure = (c / 2 * (uhs * uhs - uss * uss) + s / 2 * delta
-               - s / 2 * (uhs * uhc - uss * usc))
-    d_end = math.sqrt(wa * wa + wb * wb)
-    kind = int(st[ST_KIND])
-    fmean = falloff_eval(code, radius, table, support, d_end)
-    if not endpoint and kind != PREV_NONE:
-        num = 0.0
-        den = 0.0
-        if kind == PREV_SKIRT:
-            if persp:
-                ls = math.sqrt(sa * sa + sb * sb)
-                down_a, down_b = sa / ls, sb / ls
+@numba.njit(**JIT)
+def _half(c, s):
+    """``(cos, sin)`` of half the angle of the unit vector ``(c, s)`` (angle in [0, pi])."""
+    if c >= 0.0:
+        ch = math.sqrt(0.5 * (1.0 + c))
+        return ch, s / (2.0 * ch)
+    sh = math.sqrt(0.5 * (1.0 - c))
+    return s / (2.0 * sh), sh
+
+
+@numba.njit(**INLINE)
+def _falloff_at(fo, inv_r, num, den, nn):
+    """``F(D)`` at the distance ``D = |num| sqrt(nn) / |den|`` (the rational falloff without
+    forming ``D``: ``den^2 / (den^2 + (num / R)^2 nn)``)."""
+    if fo.code == RATIONAL:
+        k = num * inv_r
+        d2 = den * den
+        return d2 / (d2 + k * k * nn)
+    return falloff_eval(fo.code, fo.radius, fo.table, fo.support,
+                        abs(num / den) * (math.sqrt(nn) if nn != 1.0 else 1.0))
+
+
+@numba.njit(**INLINE)
+def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, xc, xs, ec, es, segment, len1, fo, inv_r,
+           levels):
+    """Composite midpoint rule for ``F(D) g`` over the directions from ``u_a`` to ``u_b``
+    (unit vectors in the ``(V, t)`` frame, ``(cos, sin)`` of the angle between them
+    ``cos_p, sin_p``), ``g = (n . w)(w . t)``.
+
+    The occluder is a line through ``x`` (relative to ``P``, ``(V, t)`` frame) with
+    direction ``e``: with ``segment`` the segment ``x .. x + e`` (a ray that misses it
+    takes the nearer end point: ``|x|`` or ``len1 = |x + e|``), otherwise the half-line
+    ``x + mu e, mu >= 0`` (a ray that misses it reaches nothing: F = 0).
+
+    The piece of angle ``w`` is cut into ``n = 2**levels`` equal cells (one where it is
+    narrower than ``NARROW_INTERVAL``); node ``i`` is ``u_a`` rotated by ``(i + 1/2) w / n``,
+    the rotations found from ``(cos w, sin w)`` by halving (no trigonometry). A single node
+    is the bisector ``m = u_a + u_b`` left unnormalised: ``D`` and ``F`` scale with
+    ``|m|^2 = nn``, ``g`` by ``nn``. Returns ``(sum_i g_i F_i, sum_i g_i, n, nn)``."""
+    if not (sin_p > 0.0):
+        return 0.0, 0.0, 1, 1.0
+    d_num = xc * es - xs * ec              # x cross e
+    if cos_p > 0.0 and sin_p < NARROW_SIN:
+        levels = 0
+    if levels == 0:
+        oc, os_ = uac + ubc, uas + ubs
+        nn = oc * oc + os_ * os_
+        rc = rs = 0.0
+    else:
+        rc, rs = cos_p, sin_p
+        for _ in range(levels):
+            rc, rs = _half(rc, rs)         # one cell: w / n
+        hc, hs = _half(rc, rs)             # half a cell
+        oc = uac * hc - uas * hs           # the first node: u_a rotated by w / (2 n)
+        os_ = uas * hc + uac * hs
+        nn = 1.0
+    n_nodes = 1 << levels
+    num = 0.0
+    den = 0.0
+    for _ in range(n_nodes):
+        cr = oc * es - os_ * ec            # omega cross e
+        lam = xc * os_ - xs * oc           # x cross omega (= lambda * cr)
+        if segment:
+            # the ray meets the segment's line at lambda = lam / cr; off the segment it
+            # takes the nearer end point (lambda clipped to [0, 1])
+            if (cr > 0.0 and 0.0 <= lam <= cr) or (cr < 0.0 and cr <= lam <= 0.0):
+                f = _falloff_at(fo, inv_r, d_num, cr, nn)
+            elif (cr > 0.0 and lam > cr) or (cr < 0.0 and lam < cr):
+                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support, len1)
             else:
-                down_a, down_b = 0.0, 1.0
-            n1, d1 = _piece(c, s, pa, pb, va, vb, ta, tb, usc, uss, uhc, uhs, D_SKIRT, sa, sb,
-                            down_a, down_b, d_end, code, radius, table, support, levels)
-            num += n1
-            den += d1
+                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support,
+                                 math.sqrt(xc * xc + xs * xs))
         else:
-            q0a, q0b = st[ST_QA], st[ST_QB]
-            # split at the clipped start Q': segment above it, near-edge wall below
-            mqc, mqs = uhc, uhs
-            wall_a, wall_b = 0.0, 1.0
-            if clip:
-                e0, e1 = sa - q0a, sb - q0b
-                if persp:
-                    dn = _cross(e0, e1, ea, eb)
-                    lam = -_cross(q0a, q0b, ea, eb) / dn if dn != 0.0 else math.nan
-                    le = math.sqrt(ea * ea + eb * eb)
-                    wall_a, wall_b = ea / le, eb / le
+            # the half-line is hit at distance d_num / cr where that and mu = lam / cr are
+            # both >= 0
+            f = 0.0
+            if cr != 0.0 and (lam == 0.0 or (lam > 0.0) == (cr > 0.0)) and (
+                    d_num == 0.0 or (d_num > 0.0) == (cr > 0.0)):
+                f = _falloff_at(fo, inv_r, d_num, cr, nn)
+        g = (c * oc + s * os_) * os_
+        if g > 0.0:
+            num += g * f
+            den += g
+        oc, os_ = oc * rc - os_ * rs, os_ * rc + oc * rs
+    return num, den, n_nodes, nn
+
+
+@numba.njit(**INLINE)
+def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, levels):
+    """:func:`raise_interval` for a dense (near-field) sample, which needs no clip: one
+    piece ``[theta_S, theta_h]`` against the segment from the previous sample (``x``: it
+    relative to ``P`` in the ``(V, t)`` frame) or, after a gap, against ``S``'s skirt.
+    Returns ``(dI, usc, uss, wide)``."""
+    pa, pb, va, vb, ta, tb, c, s = fr
+    ln = math.sqrt(wv * wv + wt * wt)
+    il = 1.0 / ln
+    usc, uss = wv * il, wt * il
+    sin_d = hs * usc - hc * uss
+    cos_d = hc * usc + hs * uss
+    delta = _angle(sin_d, cos_d)
+    measure = (c / 2 * (hs * hs - uss * uss) + s / 2 * delta
+               - s / 2 * (hs * hc - uss * usc))
+    if endpoint or kind == PREV_NONE:
+        return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc,
+                uss, False)
+    inv_r = 1.0 / fo.radius
+    segment = kind == PREV_POINT
+    if segment:
+        ec, es = wv - xc, wt - xs
+    else:
+        xc, xs = wv, wt
+        if persp:
+            ec, es = sa * va + sb * vb, sa * ta + sb * tb      # the view ray behind S
+        else:
+            ec, es = vb, tb
+    if cos_d > 0.0 and sin_d < NARROW_SIN:
+        # one node: the bisector of u_S and u_h, unnormalised (w + |w| u_h); F alone is
+        # the mean (g cancels), unless g vanishes
+        oc, os_ = wv + ln * hc, wt + ln * hs
+        if not ((c * oc + s * os_) * os_ > 0.0):
+            return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln),
+                    usc, uss, False)
+        nn = (oc * oc + os_ * os_) * (il * il)
+        cr = (oc * es - os_ * ec) * il
+        lam = (xc * os_ - xs * oc) * il
+        d_num = xc * es - xs * ec
+        if segment:
+            if (cr > 0.0 and 0.0 <= lam <= cr) or (cr < 0.0 and cr <= lam <= 0.0):
+                f = _falloff_at(fo, inv_r, d_num, cr, nn)
+            elif (cr > 0.0 and lam > cr) or (cr < 0.0 and lam < cr):
+                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln)
+            else:
+                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support,
+                                 math.sqrt(xc * xc + xs * xs))
+        else:
+            f = 0.0
+            if cr != 0.0 and (lam == 0.0 or (lam > 0.0) == (cr > 0.0)) and (
+                    d_num == 0.0 or (d_num > 0.0) == (cr > 0.0)):
+                f = _falloff_at(fo, inv_r, d_num, cr, nn)
+        return measure * f, usc, uss, False
+    num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, xc, xs, ec, es, segment,
+                              ln, fo, inv_r, levels)
+    if den > 0.0:
+        return measure * (num / den), usc, uss, k1 > 1
+    return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc, uss,
+            k1 > 1)
+
+
+@numba.njit(**JIT)
+def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp, endpoint,
+                   fo, levels):
+    """The horizon rises from ``u_h = (hc, hs)`` to the sample ``S = (sa, sb)``
+    (``w = S - P`` has components ``wv, wt``): the obscurance of the raised interval.
+
+    ``kind, (qa, qb)``: the previous sample; ``clip``: ``S`` stands for a proxy bin whose
+    near-edge view ray is ``(ea, eb)`` (perspective: a direction; orthographic: ``ea`` is
+    its ``a``). See :func:`ssffao.reference.slices.raise_interval` for the model.
+
+    Returns ``(dI, usc, uss, wide)``: the integral's increment, the new horizon, and
+    whether the quadrature used more than one node.
+    """
+    pa, pb, va, vb, ta, tb, c, s = fr
+    ln = math.sqrt(wv * wv + wt * wt)
+    il = 1.0 / ln
+    usc, uss = wv * il, wt * il
+    sin_d = hs * usc - hc * uss
+    cos_d = hc * usc + hs * uss
+    delta = _angle(sin_d, cos_d)
+    measure = (c / 2 * (hs * hs - uss * uss) + s / 2 * delta
+               - s / 2 * (hs * hc - uss * usc))
+    if endpoint or kind == PREV_NONE:
+        return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc,
+                uss, False)
+    inv_r = 1.0 / fo.radius
+    if kind == PREV_SKIRT:
+        # after a gap: rays hit S's skirt, the view ray behind S
+        if persp:
+            da, db = sa, sb                        # a direction: its length cancels
+        else:
+            da, db = 0.0, 1.0
+        num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, wv, wt,
+                                  da * va + db * vb, da * ta + db * tb, False, 0.0, fo, inv_r,
+                                  levels)
+        wide = k1 > 1
+    else:
+        q0a, q0b = qa, qb
+        split = False                             # a wall piece below the segment piece
+        m_c, m_s = hc, hs
+        wall_a, wall_b = 0.0, 1.0
+        if clip:
+            e0, e1 = sa - q0a, sb - q0b
+            if persp:
+                lam = -(q0a * eb - q0b * ea) / (e0 * eb - e1 * ea)
+                wall_a, wall_b = ea, eb            # a direction: its length cancels
+            else:
+                lam = (ea - q0a) / e0
+            if lam > CLIP_EPS and lam < 1.0 - CLIP_EPS:
+                q0a, q0b = q0a + lam * e0, q0b + lam * e1
+        xa, xb = q0a - pa, q0b - pb
+        xc, xs = xa * va + xb * vb, xa * ta + xb * tb
+        if clip and (xc != 0.0 or xs != 0.0):
+            if usc * xs - uss * xc <= 0.0:          # theta_Q' <= theta_S: all wall
+                m_c, m_s = usc, uss
+                split = True
+            elif xc * hs - xs * hc > 0.0:           # theta_Q' < theta_h: split there
+                lq = 1.0 / math.sqrt(xc * xc + xs * xs)
+                m_c, m_s = xc * lq, xs * lq
+                split = True
+        if not split:
+            num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, xc, xs, wv - xc,
+                                      wt - xs, True, ln, fo, inv_r, levels)
+            wide = k1 > 1
+        else:
+            e2c, e2s = wall_a * va + wall_b * vb, wall_a * ta + wall_b * tb
+            sin1, cos1 = usc * m_s - uss * m_c, usc * m_c + uss * m_s
+            sin2, cos2 = m_c * hs - m_s * hc, m_c * hc + m_s * hs
+            # the two pieces' sums (per node weights g, scaled by nn for a single node)
+            n1 = d1 = n2 = d2 = w1 = 0.0
+            f1 = f2 = 1.0
+            wide = False
+            for piece in range(2):
+                # one call site: the quadrature is inlined once
+                if piece == 0:
+                    u0c, u0s, u1c, u1s, sp, cp = usc, uss, m_c, m_s, sin1, cos1
+                    xc_, xs_, ec_, es_, seg = xc, xs, wv - xc, wt - xs, True
                 else:
-                    lam = (ea - q0a) / e0 if e0 != 0.0 else math.nan
-                if lam > CLIP_EPS and lam < 1.0 - CLIP_EPS:
-                    q0a, q0b = q0a + lam * e0, q0b + lam * e1
-                xa, xb = q0a - pa, q0b - pb
-                qc = xa * va + xb * vb
-                qs = xa * ta + xb * tb
-                lq = math.sqrt(qc * qc + qs * qs)
-                if lq > 0.0:
-                    qc, qs = qc / lq, qs / lq
-                    if usc * qs - uss * qc <= 0.0:      # theta_Q' <= theta_S: all wall
-                        mqc, mqs = usc, uss
-                    elif uhs * qc - uhc * qs > 0.0:     # theta_Q' < theta_h: split
-                        mqc, mqs = qc, qs
-            n1, d1 = _piece(c, s, pa, pb, va, vb, ta, tb, usc, uss, mqc, mqs, D_SEGMENT, q0a,
-                            q0b, sa, sb, d_end, code, radius, table, support, levels)
-            n2, d2 = _piece(c, s, pa, pb, va, vb, ta, tb, mqc, mqs, uhc, uhs, D_WALL, q0a, q0b,
-                            wall_a, wall_b, d_end, code, radius, table, support, levels)
+                    u0c, u0s, u1c, u1s, sp, cp = m_c, m_s, hc, hs, sin2, cos2
+                    xc_, xs_, ec_, es_, seg = xc, xs, e2c, e2s, False
+                nk, dk, kk, nnk = _piece(c, s, u0c, u0s, u1c, u1s, sp, cp, xc_, xs_, ec_, es_,
+                                         seg, ln, fo, inv_r, levels)
+                wide = wide or kk > 1
+                if piece == 0:
+                    n1, d1 = nk, dk
+                    w1 = _angle(sin1, cos1)
+                    f1 = w1 / (kk * nnk)
+                else:
+                    n2, d2 = nk, dk
+                    f2 = (delta - w1) / (kk * nnk)
             if d1 > 0.0 and d2 > 0.0:
-                # weight the two pieces by their angular widths
-                w1 = _angle(mqs * usc - mqc * uss, mqc * usc + mqs * uss)
-                w2 = delta - w1
-                f1 = 1 << (0 if (mqc * usc + mqs * uss > 0.0 and
-                                 mqs * usc - mqc * uss < NARROW_SIN) else levels)
-                f2 = 1 << (0 if (uhc * mqc + uhs * mqs > 0.0 and
-                                 uhs * mqc - uhc * mqs < NARROW_SIN) else levels)
-                n1, d1 = n1 * w1 / f1, d1 * w1 / f1
-                n2, d2 = n2 * w2 / f2, d2 * w2 / f2
-            num += n1 + n2
-            den += d1 + d2
-        if den > 0.0:
-            fmean = num / den
-    st[ST_INT] += measure * fmean
-    st[ST_HC], st[ST_HS] = usc, uss
-    st[ST_COT] = wv / wt
-
-
-@numba.njit(inline="always", **_JIT)
-def horizon_sample(st, sa, sb, valid, persp, endpoint, clip, ea, eb, code, radius, table,
-                   support, levels):
-    """One sample ``S = (sa, sb)`` (``valid`` False: a gap): the raise test inline, the
-    integration out of line. Returns 1 if the horizon rose, else 0."""
-    if not valid:
-        st[ST_KIND] = PREV_SKIRT
-        return 0
-    wa, wb = sa - st[ST_PA], sb - st[ST_PB]
-    wt = wa * st[ST_TA] + wb * st[ST_TB]
-    wv = wa * st[ST_VA] + wb * st[ST_VB]
-    rose = 0
-    if wt > 0.0 and wv > st[ST_COT] * wt:
-        raise_interval(st, sa, sb, wa, wb, wv, wt, persp, endpoint, clip, ea, eb, code, radius,
-                       table, support, levels)
-        rose = 1
-    st[ST_QA], st[ST_QB], st[ST_KIND] = sa, sb, PREV_POINT
-    return rose
-
-
-@numba.njit(**_JIT)
-def horizon_update(st, sa, sb, valid, persp, endpoint, clip, ea, eb, code, radius, table,
-                   support, levels):
-    """One sample ``S = (sa, sb)`` (``valid`` False: a gap). With ``clip``, ``(ea, eb)``
-    is the footprint's near-edge view ray (see the reference). Returns 1 if the horizon
-    rose, else 0."""
-    return horizon_sample(st, sa, sb, valid, persp, endpoint, clip, ea, eb, code, radius,
-                          table, support, levels)
+                # both pieces count: each weighted by its angular width per node
+                num, den = n1 * f1 + n2 * f2, d1 * f1 + d2 * f2
+            else:
+                num, den = n1 + n2, d1 + d2
+    if den > 0.0:
+        return measure * (num / den), usc, uss, wide
+    return measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc, uss, wide
 
 
 @numba.njit(**PARALLEL)
-def _slice_weights(persp, fx, fy, sx, sy, cx, cy, us, vs, n, out):
-    edges = np.empty(n)
-    for j in range(n):
-        edges[j] = 2 * math.pi * j / n - math.pi / n
+def _slice_weights(cam, us, vs, n, k, out):
+    """``out[i]`` = the azimuthal width ``W_k`` of half-slice ``k`` (equal to ``W_{k+K}``)
+    at screen point ``(us[i], vs[i])``."""
+    a0 = 2 * math.pi * k / n - math.pi / n
+    a1 = a0 + 2 * math.pi / n
+    t0x, t0y, _ = t_axis_jit(cam, a0)
+    t1x, t1y, _ = t_axis_jit(cam, a1)
     for i in numba.prange(us.shape[0]):
-        rx, ry = ray_xy(persp, fx, fy, sx, sy, cx, cy, us[i], vs[i])
-        if persp:
-            vx, vy, vz = -rx, -ry, 1.0
-            ln = math.sqrt(vx * vx + vy * vy + vz * vz)
-            vx, vy, vz = vx / ln, vy / ln, vz / ln
+        if cam.persp:
+            rx, ry = ray_xy(cam, us[i], vs[i])
+            ln = math.sqrt(rx * rx + ry * ry + 1.0)
+            vx, vy, vz = -rx / ln, -ry / ln, 1.0 / ln
         else:
             vx, vy, vz = 0.0, 0.0, 1.0
-        ta = np.empty((n, 3))
-        for j in range(n):
-            thx, thy, _ = t_hat(persp, fx, fy, sx, sy, edges[j])
-            dot = thx * vx + thy * vy
-            t0, t1, t2 = thx - dot * vx, thy - dot * vy, -dot * vz
-            ln = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
-            ta[j, 0], ta[j, 1], ta[j, 2] = t0 / ln, t1 / ln, t2 / ln
-        for j in range(n):
-            k = (j + 1) % n
-            c0 = ta[j, 1] * ta[k, 2] - ta[j, 2] * ta[k, 1]
-            c1 = ta[j, 2] * ta[k, 0] - ta[j, 0] * ta[k, 2]
-            c2 = ta[j, 0] * ta[k, 1] - ta[j, 1] * ta[k, 0]
-            cr = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-            dt = ta[j, 0] * ta[k, 0] + ta[j, 1] * ta[k, 1] + ta[j, 2] * ta[k, 2]
-            out[j, i] = math.atan2(cr, dt)
+        d0 = t0x * vx + t0y * vy
+        p0x, p0y, p0z = t0x - d0 * vx, t0y - d0 * vy, -d0 * vz
+        d1 = t1x * vx + t1y * vy
+        p1x, p1y, p1z = t1x - d1 * vx, t1y - d1 * vy, -d1 * vz
+        c0 = p0y * p1z - p0z * p1y
+        c1 = p0z * p1x - p0x * p1z
+        c2 = p0x * p1y - p0y * p1x
+        cr = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        out[i] = math.atan2(cr, p0x * p1x + p0y * p1y + p0z * p1z)
 
 
-def camera_args(camera):
-    """``(persp, fx, fy, sx, sy, cx, cy)`` of a camera for the kernels."""
-    if camera.is_perspective:
-        return True, camera.fx, camera.fy, 1.0, 1.0, camera.cx, camera.cy
-    return False, 1.0, 1.0, camera.sx, camera.sy, camera.cx, camera.cy
+@numba.njit(**JIT)
+def t_axis_jit(cam, alpha):
+    """``(thx, thy, |T|)`` of :func:`ssffao.reference.slices.t_axis`."""
+    if cam.persp:
+        tx, ty = math.cos(alpha) / cam.fx, -math.sin(alpha) / cam.fy
+    else:
+        tx, ty = math.cos(alpha) * cam.sx, -math.sin(alpha) * cam.sy
+    n = math.sqrt(tx * tx + ty * ty)
+    return tx / n, ty / n, n
 
 
 def slice_weights(camera, u, v, n: int) -> np.ndarray:
     """Azimuthal widths ``W_j`` (same as :func:`ssffao.reference.slices.slice_weights`)."""
+    from .constants import camera_constants
     u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
     shape = u.shape
+    cam = camera_constants(camera)
+    uf = np.ascontiguousarray(u.ravel())
+    vf = np.ascontiguousarray(v.ravel())
     out = np.empty((n, u.size))
-    _slice_weights(*camera_args(camera), np.ascontiguousarray(u.ravel()),
-                   np.ascontiguousarray(v.ravel()), n, out)
+    for k in range(n // 2):
+        _slice_weights(cam, uf, vf, n, k, out[k])
+        out[k + n // 2] = out[k]
     return out.reshape((n,) + shape)

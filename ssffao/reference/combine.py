@@ -16,7 +16,7 @@ no previous sample (the paper's "far-field component"). Sky pixels are not recei
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,11 +36,13 @@ __all__ = ["ObscuranceResult", "ambient_obscurance"]
 
 @dataclass
 class ObscuranceResult:
-    """Inner-image arrays: ``obscurance`` A, ``far`` (far-field part of A), ``sky`` mask."""
+    """Inner-image arrays: ``obscurance`` A, ``far`` (far-field part of A), ``sky`` mask;
+    ``stats``: what the fast path sampled and skipped (empty for the reference)."""
 
     obscurance: np.ndarray
     far: np.ndarray
     sky: np.ndarray
+    stats: dict = field(default_factory=dict)
 
     @property
     def visibility(self):

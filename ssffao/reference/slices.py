@@ -73,6 +73,8 @@ edge, the most occluding shape the bin's maximum allows).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..camera import Camera
@@ -100,12 +102,21 @@ def orientation_of(j: int, n: int):
     return j % k, (1 if j < k else -1)
 
 
-def _t_hat(camera: Camera, alpha):
+def t_axis(camera: Camera, alpha: float):
+    """``(thx, thy, |T|)``: the unit in-plane axis ``T^ = T / |T|`` shared by every screen
+    line of direction ``alpha``, ``T = (cos a / fx, -sin a / fy)`` (orthographic:
+    ``(cos a sx, -sin a sy)``), and ``|T|``, the change of ``rho`` per pixel along the line."""
     if camera.is_perspective:
-        t = np.array([np.cos(alpha) / camera.fx, -np.sin(alpha) / camera.fy])
+        tx, ty = math.cos(alpha) / camera.fx, -math.sin(alpha) / camera.fy
     else:
-        t = np.array([np.cos(alpha) * camera.sx, -np.sin(alpha) * camera.sy])
-    return t / np.linalg.norm(t)
+        tx, ty = math.cos(alpha) * camera.sx, -math.sin(alpha) * camera.sy
+    n = math.sqrt(tx * tx + ty * ty)
+    return tx / n, ty / n, n
+
+
+def _t_hat(camera: Camera, alpha):
+    thx, thy, _ = t_axis(camera, alpha)
+    return np.array([thx, thy])
 
 
 def plane_coords(camera: Camera, alpha: float, u, v, d):

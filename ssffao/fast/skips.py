@@ -1,0 +1,218 @@
+"""The work skips of the fast path, each a proof that the skipped work cannot change the
+result (``Settings.skip_*``; the reference predicates are in
+:mod:`ssffao.reference.skips`, and the property suite checks skips on == skips off).
+
+**Sky** (``skip_sky``): a sweep-line step whose sheet sample cannot touch a non-sky
+pixel is not sampled (:func:`sky_ranges`). Sky pixels are never receivers.
+
+**Reach** (``skip_unreachable``, finite-support falloffs, support ``rho``). In the slice
+plane every view ray is a line through the camera ``O``. Let ``H`` be the half-plane
+beyond the view ray ``E`` (the side the march moves into). If every point the march can
+still produce -- end points, clipped segment starts ``Q'``, walls and skirts -- lies in
+``H``, and ``E`` passes at least ``rho`` from ``P`` (with ``P`` outside ``H``), then every
+ray of every later raised interval hits geometry at distance ``>= rho``: ``F = 0``, the
+integral does not change, and the march may stop. Skirts and walls lie on view rays, so
+they stay in ``H`` when their start does; end points are averages of points on view rays
+at or beyond the along-coordinate of ``E``'s screen point, so they are in ``H``; the
+previous sample is in ``H`` once one sample beyond ``E`` has been taken. Hence: **once a
+boundary lies at or beyond the reach distance, its bin is the last one taken** (for a
+dense march: the first sample at or beyond it). :func:`reach_own` gives that distance on
+the receiver's own line (near field, dense, mipmap, sparse), :func:`reach_window` for the
+sector windows of the far field; both are lower bounds on the in-plane angle of every view
+ray ahead, valid for any camera (anisotropic focal lengths included). The proxy levels and
+steps that no bin up to that distance uses are not built (:func:`reach_ranges`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from .config import JIT, PARALLEL
+from .farfield import half_width
+from .slices import receiver_frame
+
+__all__ = ["reach_own", "reach_window", "window_slope", "sky_ranges", "reach_ranges",
+           "level_cap"]
+
+
+@numba.njit(**JIT)
+def _needed_tan(pa, pb, rho0, kappa, reach):
+    """``tan(phi_P + gamma)`` with ``tan phi_P = rho0 / kappa`` (the receiver's in-plane
+    ray) and ``sin gamma = reach / |P|``: a view ray at an in-plane angle at least this
+    passes at least ``reach`` from ``P``. ``inf`` when no such ray exists in front of the
+    camera (``reach >= |P|`` or ``phi_P + gamma >= pi / 2``)."""
+    p2 = pa * pa + pb * pb
+    r2 = reach * reach
+    if not r2 < p2:
+        return math.inf
+    tg = reach / math.sqrt(p2 - r2)
+    tp = rho0 / kappa
+    den = 1.0 - tp * tg
+    if not den > 0.0:
+        return math.inf
+    return (tp + tg) / den
+
+
+@numba.njit(**JIT)
+def reach_own(fr, rho0, kappa, tlen, persp, reach):
+    """Distance (pixels) along the receiver's own line from which every view ray is out
+    of ``reach`` (``inf``: none, or the skip is off)."""
+    if not reach < math.inf:
+        return math.inf
+    pa, pb = fr[0], fr[1]
+    if not persp:
+        return reach / tlen
+    tn = _needed_tan(pa, pb, rho0, kappa, reach)
+    if not tn < math.inf:
+        return math.inf
+    return max((kappa * tn - rho0) / tlen, 0.0)
+
+
+@numba.njit(**JIT)
+def window_slope(tlen, c_i, hw_scale, ratio):
+    """How fast (per pixel of boundary distance ``r``) the smallest ``rho`` over a sector
+    window grows at least: ``tlen - |c_i| hw_scale mu / 2``, ``mu = 2 / (2 - ratio)`` bounding
+    a bin's centre distance by ``mu r + B0 / 2``. ``c_i`` is ``d rho / d line``."""
+    if not ratio < 2.0:
+        return 0.0
+    return tlen - abs(c_i) * hw_scale / (2.0 - ratio)
+
+
+@numba.njit(**JIT)
+def reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, kmin, kmax):
+    """Boundary distance (pixels) from which every point of every sector window ahead
+    lies beyond a view ray that is out of ``reach`` (``inf``: none, or the skip is off).
+
+    A window line's point at along-distance ``>= r`` has ``rho >= rho0 + slope r - C``
+    (``C = |c_i| (hw_scale B0 / 4 + 1)``: the window's lateral extent) and its line's
+    ``kappa`` in ``[kmin, kmax]``; its in-plane angle ``atan(rho / kappa)`` is then at
+    least ``atan(rho / kmax)`` (``rho >= 0``) or ``atan(rho / kmin)`` (``rho < 0``)."""
+    if not reach < math.inf or not slope > 0.0:
+        return math.inf
+    pa, pb = fr[0], fr[1]
+    lateral = abs(c_i) * (hw_scale * b0 / 4.0 + 1.0)
+    if persp:
+        tn = _needed_tan(pa, pb, rho0, kappa, reach)
+        if not tn < math.inf:
+            return math.inf
+        need = kmax * tn if tn >= 0.0 else kmin * tn
+    else:
+        need = rho0 + reach
+    return max((need - rho0 + lateral) / slope, 0.0)
+
+
+def level_cap(r_max: float, b0: int, ratio: float, n_levels: int) -> int:
+    """The highest LOD level a bin starting within ``r_max`` pixels of its receiver can
+    have: a level ``l`` is taken at boundary distance ``r`` only if
+    ``B0 2^l <= ratio (r + B0 2^l / 2)``."""
+    level = 0
+    while level + 1 < n_levels:
+        nxt = b0 << (level + 1)
+        if nxt > ratio * (r_max + nxt / 2.0):
+            break
+        level += 1
+    return level
+
+
+@numba.njit(**JIT)
+def _sky_ranges(finite, ca, sa, line0, n_lines, m0, m_end, lo, hi):
+    h, w = finite.shape
+    for i in range(n_lines):
+        lo[i] = m_end
+        hi[i] = m0
+    for r in range(h):
+        for c in range(w):
+            if not finite[r, c]:
+                continue
+            u, v = c + 0.5, r + 0.5
+            s = u * ca + v * sa
+            li = -u * sa + v * ca
+            base = int(math.floor(li)) - line0
+            m = int(math.floor(s))
+            for off in range(-1, 2):
+                ln = base + off
+                if 0 <= ln < n_lines:
+                    if m - 1 < lo[ln]:
+                        lo[ln] = m - 1
+                    if m + 2 > hi[ln]:
+                        hi[ln] = m + 2
+    for i in range(n_lines):
+        if lo[i] < m0:
+            lo[i] = m0
+        if hi[i] > m_end:
+            hi[i] = m_end
+        if lo[i] >= hi[i]:
+            lo[i] = 0
+            hi[i] = 0
+
+
+def sky_ranges(grid, depth):
+    """Per sweep line, the steps ``[lo, hi)`` whose sheet sample can touch geometry: every
+    triangle a step samples has a vertex within one line and two steps of it, so the span
+    of the non-sky pixel centres within one line, widened by two steps, holds them all."""
+    lo = np.empty(grid.n_lines, np.int64)
+    hi = np.empty(grid.n_lines, np.int64)
+    _sky_ranges(np.isfinite(depth), math.cos(grid.alpha), math.sin(grid.alpha), grid.line0,
+                grid.n_lines, grid.m0, grid.m0 + grid.n_steps, lo, hi)
+    return lo, hi
+
+
+@numba.njit(**PARALLEL)
+def _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k, line0, n_lines,
+                    c_i, slope, hw_scale, b0, reach, q_first, q_step, s_lo, s_hi, line_of,
+                    out_r):
+    """Per receiver: the larger reach-window distance of its two senses (``out_r``)."""
+    for i in numba.prange(rows.shape[0]):
+        u, v = cols[i] + 0.5, rows[i] + 0.5
+        best = 0.0
+        for sg in (1.0, -1.0):
+            rho0, kappa, fr = receiver_frame(cam, sg * thx, sg * thy, u, v, ds[i], nrm[i, 0],
+                                             nrm[i, 1], nrm[i, 2])
+            ln = line_of[i]
+            s_p = u * ca_k + v * sa_k
+            r_end = (s_hi - s_p) if sg > 0 else (s_p - s_lo)
+            hmax = half_width(r_end + b0, hw_scale) + 1
+            kmin, kmax = kappa_range(q_first, q_step, ln - hmax, ln + hmax, n_lines)
+            r = reach_window(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope, hw_scale,
+                             b0, kmin, kmax)
+            best = max(best, r)
+        out_r[i] = best
+
+
+@numba.njit(**JIT)
+def kappa_range(q_first, q_step, l0, l1, n_lines):
+    """``(kmin, kmax)`` of ``kappa = sqrt(1 + q^2)`` over lines ``l0 .. l1`` (clipped to
+    the grid), with ``q`` linear in the line index: ``q_first + l q_step``."""
+    l0 = max(l0, 0)
+    l1 = min(l1, n_lines - 1)
+    qa = q_first + l0 * q_step
+    qb = q_first + l1 * q_step
+    q2max = max(qa * qa, qb * qb)
+    q2min = 0.0 if qa * qb <= 0.0 else min(qa * qa, qb * qb)
+    return math.sqrt(1.0 + q2min), math.sqrt(1.0 + q2max)
+
+
+def reach_ranges(grid, line_of, s_p, r_win, r_cap_extra, hmax):
+    """Per sweep line, the steps ``[lo, hi)`` that a bin starting within its receiver's
+    reach distance ``r_win`` (plus ``r_cap_extra``: the one bin taken beyond it) can
+    cover, over every line of its widest window (``hmax`` lines each side)."""
+    from scipy.ndimage import maximum_filter1d, minimum_filter1d
+    n = grid.n_lines
+    lo = np.full(n, np.inf)
+    hi = np.full(n, -np.inf)
+    ok = np.isfinite(r_win)
+    if not ok.all():
+        return None
+    np.minimum.at(lo, line_of, s_p - r_win - r_cap_extra)
+    np.maximum.at(hi, line_of, s_p + r_win + r_cap_extra)
+    big = 1e300
+    size = 2 * int(hmax) + 3
+    lo = minimum_filter1d(np.where(np.isfinite(lo), lo, big), size, mode="constant", cval=big)
+    hi = maximum_filter1d(np.where(np.isfinite(hi), hi, -big), size, mode="constant", cval=-big)
+    none = lo > hi
+    m_lo = np.where(none, 0, np.maximum(np.floor(lo) - 1, grid.m0)).astype(np.int64)
+    m_hi = np.where(none, 0, np.minimum(np.ceil(hi) + 1, grid.m0 + grid.n_steps)).astype(np.int64)
+    return m_lo, m_hi
