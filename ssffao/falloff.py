@@ -44,6 +44,14 @@ _EMPTY_TABLE = np.zeros(1)
 @numba.njit(cache=True, inline="always")
 def falloff_eval(code, radius, table, support, d):
     """``F(d)`` in Numba code. ``table`` and ``support`` are used by user falloffs."""
+    if code == TABLE:
+        return _table_value(table, radius, support, d)
+    return falloff_named(code, radius, d)
+
+
+@numba.njit(cache=True, inline="always")
+def falloff_named(code, radius, d):
+    """``F(d)`` of a named falloff (not ``TABLE``) in Numba code."""
     if code == RATIONAL:
         x = d / radius
         return 1.0 / (1.0 + x * x)
@@ -57,21 +65,36 @@ def falloff_eval(code, radius, table, support, d):
         return 1.0 - x * x * (3.0 - 2.0 * x)
     if code == EXPONENTIAL:
         return math.exp(-d / radius)
-    if code == CONSTANT:
-        return 1.0 if d < radius else 0.0
-    # TABLE
+    return 1.0 if d < radius else 0.0           # CONSTANT
+
+
+@numba.njit(cache=True, inline="always")
+def table_position(radius, support, n, d):
+    """Where a user falloff's table is read at distance ``d``: ``(i, f)`` with
+    ``F = table[i] + f (table[i + 1] - table[i])`` (``i = n``: the last entry; ``i < 0``:
+    beyond the support, ``F = 0``). ``n + 1`` nodes in ``t = d / (d + R)`` (infinite
+    support) or ``t = d / support``."""
     if d >= support:
-        return 0.0
+        return -1, 0.0
     if math.isinf(support):
         t = d / (d + radius)
     else:
         t = d / support
-    n = table.shape[0] - 1
     s = t * n
     i = int(s)
     if i >= n:
+        return n, 0.0
+    return i, s - i
+
+
+@numba.njit(cache=True, inline="always")
+def _table_value(table, radius, support, d):
+    n = table.shape[0] - 1
+    i, f = table_position(radius, support, n, d)
+    if i < 0:
+        return 0.0
+    if i >= n:
         return table[n]
-    f = s - i
     return table[i] + f * (table[i + 1] - table[i])
 
 

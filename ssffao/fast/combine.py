@@ -39,9 +39,9 @@ from .constants import (M_DENSE, M_MIPMAP, M_SPARSE, M_SSFFAO, METHOD_CODES,
 from .farfield import far_march, half_width
 from .mipmap import depth_pyramid, empty_pyramid, pack_pyramid, point_far_march
 from .nearfield import near_march
-from .proxy import ProxyC, build_packed, n_levels, sweep_grid
+from .proxy import build_packed, empty_proxy, n_levels, sweep_grid
 from .receivers import receivers
-from .sheet import sheet_param
+from .sheet import sheet_constants, sheet_param
 from .skips import (kappa_range, level_cap, reach_own, reach_ranges, reach_window,
                     sky_ranges, window_slope, _receiver_reach)
 from .slices import (PREV_NONE, PREV_POINT, _slice_weights, receiver_frame, start_horizon,
@@ -63,7 +63,7 @@ def near_end_int(s_p, sigma, near_radius, b0):
 
 
 @numba.njit(**INLINE)
-def march_receiver(mc, cam, fo, q, qf, row, col, d, nx, ny, nz, dirc, px, pyr, line0, c_i,
+def march_receiver(mc, cam, fo, sh, row, col, d, nx, ny, nz, dirc, px, pyr, line0, c_i,
                    slope, q_first, q_step, s_lo, s_hi, counters):
     """One receiver-direction: near field, then far field. Returns ``(I, I_far)``;
     ``counters`` (int64 array, ``_STATS`` order) accumulates what was done."""
@@ -85,7 +85,7 @@ def march_receiver(mc, cam, fo, q, qf, row, col, d, nx, ny, nz, dirc, px, pyr, l
     if from_receiver:
         limit = math.inf if mc.method == M_DENSE else abs(x0 - s_p)
         hc, hs, qa, qb, kind, near, nn, r1, w1, reached = near_march(
-            fr, hc, hs, qa, qb, kind, q, qf, persp, row, col, dirc, rho0, kappa, limit, t_reach,
+            fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit, t_reach,
             mc.endpoint, fo, mc.levels)
         counters[0] += nn
         counters[2] += r1
@@ -111,8 +111,8 @@ def march_receiver(mc, cam, fo, q, qf, row, col, d, nx, ny, nz, dirc, px, pyr, l
         counters[5] += w2
     elif mc.method == M_MIPMAP or mc.method == M_SPARSE:
         hc, hs, qa, qb, kind, far, nf, r2, w2, stop = point_far_march(
-            fr, hc, hs, qa, qb, kind, q, pyr, mc.method == M_MIPMAP, dirc, mc, fo, persp,
-            rho0, kappa, u0, v0, s_p, x0, t_reach)
+            fr, hc, hs, qa, qb, kind, sh, pyr, mc.method == M_MIPMAP, dirc, mc, fo, rho0,
+            kappa, u0, v0, s_p, x0, t_reach)
         counters[1] += nf
         counters[3] += r2
         counters[5] += w2
@@ -126,15 +126,14 @@ def _hmax(r_end, mc):
 
 
 @numba.njit(**PARALLEL)
-def _sample_orientation(mc, cam, fo, q, rows, cols, ds, nrm, order, dir_pos, dir_neg, px, pyr,
-                        line0, c_i, slope, q_first, q_step, s_lo, s_hi, weights, out_total,
-                        out_far, stats):
+def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, dir_neg, px,
+                        pyr, line0, c_i, slope, q_first, q_step, s_lo, s_hi, weights,
+                        out_total, out_far, stats):
     """Every receiver, both half-directions of one orientation: adds ``W (I_k + I_{k+K})``
     to ``out_total`` and the far fields' part to ``out_far`` (both ``(n,)`` float64);
     ``stats[block]`` counts the work. ``order``: receivers in sweep-line order."""
     n = order.shape[0]
     nblk = (n + _BLOCK - 1) // _BLOCK
-    qf = q.reshape(q.size)
     for blk in numba.prange(nblk):
         counters = np.zeros(stats.shape[1], np.int64)
         for o in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
@@ -142,10 +141,8 @@ def _sample_orientation(mc, cam, fo, q, rows, cols, ds, nrm, order, dir_pos, dir
             total = 0.0
             far = 0.0
             for sense in range(2):
-                # (two records, not a tuple of them: Numba cannot pass nested tuples of
-                # arrays into a parallel loop)
                 dirc = dir_pos if sense == 0 else dir_neg
-                t, f = march_receiver(mc, cam, fo, q, qf, rows[i], cols[i], ds[i], nrm[i, 0],
+                t, f = march_receiver(mc, cam, fo, sh, rows[i], cols[i], ds[i], nrm[i, 0],
                                       nrm[i, 1], nrm[i, 2], dirc, px, pyr, line0, c_i, slope,
                                       q_first, q_step, s_lo, s_hi, counters)
                 total += t
@@ -220,18 +217,19 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     n = settings.directions
     cam = camera_constants(gbuffer.camera)
     q = sheet_param(gbuffer.depth, cam.persp)
+    sh = sheet_constants(q, cam.persp)
     h, w = gbuffer.shape
     f = settings.falloff_fn
-    fo = falloff_constants(f)
+    fo, fo_keep = falloff_constants(f)
     reach = float(f.support)
     if not (settings.skip_unreachable and f.finite_support):
         reach = math.inf
     levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
     mcode = METHOD_CODES[method]
     mc = march_constants(settings, mcode, levels_all, reach, settings.skip_converged)
-    pyr = pack_pyramid(depth_pyramid(gbuffer.depth)) if method == "mipmap" else empty_pyramid()
-    empty_px = ProxyC(np.zeros((1, 3)), np.zeros(1, np.int64), np.zeros(1, np.int64),
-                      np.zeros(1, np.int64), 0)
+    pyr, pyr_keep = (pack_pyramid(depth_pyramid(gbuffer.depth)) if method == "mipmap"
+                     else empty_pyramid())
+    empty_px = empty_proxy()
     longest = math.hypot(h, w) + 1
     limit = longest if method == "dense" else settings.near_radius + settings.b0 + 2
     total = np.zeros(n_rec)
@@ -285,16 +283,19 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
             steps_total += grid.n_lines * grid.n_steps
             steps_built += (int(np.maximum(m_range[1] - m_range[0], 0).sum())
                             if m_range is not None else grid.n_lines * grid.n_steps)
-            px = build_packed(gbuffer, settings, grid, mck.n_levels, m_range=m_range, q=q)
+            px, px_keep = build_packed(gbuffer, settings, grid, mck.n_levels, m_range=m_range,
+                                       q=q)
             levels_built = min(levels_built, mck.n_levels) if k else mck.n_levels
         else:
-            px = empty_px
+            px, px_keep = empty_px
         clock["proxy"] += time.perf_counter() - t0
         t0 = time.perf_counter()
-        dir_pos = direction_constants(gbuffer.camera, settings, k, limit, w)
-        dir_neg = direction_constants(gbuffer.camera, settings, k + n // 2, limit, w)
+        dir_pos, keep_pos = direction_constants(gbuffer.camera, settings, k, limit, w)
+        dir_neg, keep_neg = direction_constants(gbuffer.camera, settings, k + n // 2, limit, w)
         if n_rec:
-            _sample_orientation(mck, cam, fo, q, rows, cols, ds, nrm, order, dir_pos, dir_neg,
+            # (the records point into q, fo_keep, pyr_keep, px_keep, keep_pos and
+            # keep_neg, which stay alive until the kernel returns)
+            _sample_orientation(mck, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, dir_neg,
                                 px, pyr,
                                 grid.line0, c_i, slope, q_first, q_step, s_lo, s_hi, weights,
                                 total, far, stats)

@@ -9,14 +9,17 @@ record         fields
 =============  ========================================================================
 ``CameraC``    ``persp`` (bool), ``fx, fy`` (pixels, perspective), ``sx, sy`` (view units
                per pixel, orthographic), ``cx, cy`` (principal point, pixels)
-``FalloffC``   ``code`` (:mod:`ssffao.falloff` code), ``radius`` (R), ``table`` (float64,
-               user falloffs), ``support`` (distance beyond which F = 0; ``inf``)
+``FalloffC``   ``code`` (:mod:`ssffao.falloff` code), ``radius`` (R), ``support`` (distance
+               beyond which F = 0; ``inf``), ``table``, ``table_n`` (a user falloff's table)
 ``MarchC``     the sampling settings shared by every direction (see :func:`march_constants`)
 ``DirC``       one half-direction: its angles, in-plane axis and near-field stencil
+``GridC``      the sweep grid of an orientation
 =============  ========================================================================
 
 Units: screen quantities in pixels, view-space quantities in the G-buffer's units,
-angles in radians. Every float is float64.
+angles in radians. Every float is float64. Records hold only scalars: an array is its
+address (:mod:`ssffao.fast.memory`), and the function that builds a record returns the
+arrays it points into, which the caller keeps alive while the kernels run.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ M_SSFFAO, M_MIPMAP, M_SPARSE, M_DENSE = range(4)
 METHOD_CODES = {"ssffao": M_SSFFAO, "mipmap": M_MIPMAP, "sparse": M_SPARSE, "dense": M_DENSE}
 
 CameraC = namedtuple("CameraC", "persp fx fy sx sy cx cy")
-FalloffC = namedtuple("FalloffC", "code radius table support")
+FalloffC = namedtuple("FalloffC", "code radius support table table_n")
 MarchC = namedtuple("MarchC", [
     "method",       # M_SSFFAO, M_MIPMAP, M_SPARSE or M_DENSE
     "b0",           # bin length of LOD level 0 (steps)
@@ -54,11 +57,10 @@ DirC = namedtuple("DirC", [
     "ca_k", "sa_k",  # screen direction of the sweep orientation (alpha_k)
     "thx", "thy",   # unit in-plane axis T^ of alpha_j (view-space x, y)
     "tlen",         # |T|: change of rho per pixel along the screen direction
-    "near_t",       # (n,) float64: near-field sample distances (pixels, increasing)
-    "near_w",       # (n, 3) float64: stencil weights of each sample
-    "near_dr",      # (n, 3) int64: stencil row offsets
-    "near_dc",      # (n, 3) int64: stencil column offsets
-    "near_off",     # (n, 3) int64: the same as offsets in the row-major buffer
+    "n_near",       # near-field samples
+    "near_tw",      # (n, 4) float64: sample distance t (pixels, increasing), 3 weights
+    "near_off",     # (n, 3) int64: stencil vertices as offsets in the row-major buffer
+    "near_rc",      # (n, 6) int64: the same as (row, column) offsets
     "near_reach",   # largest |row|, |column| offset of any stencil vertex (pixels)
 ])
 GridC = namedtuple("GridC", "line0 n_lines m0 m_end")
@@ -74,11 +76,13 @@ def camera_constants(camera) -> CameraC:
                    float(camera.cy))
 
 
-def falloff_constants(falloff) -> FalloffC:
-    """``FalloffC`` of a :class:`~ssffao.falloff.Falloff`."""
+def falloff_constants(falloff):
+    """``(FalloffC, arrays)`` of a :class:`~ssffao.falloff.Falloff`."""
+    from .memory import address
     code, radius, table, support = falloff.kernel_args
-    return FalloffC(int(code), float(radius), np.ascontiguousarray(table, np.float64),
-                    float(support))
+    table = np.ascontiguousarray(table, np.float64)
+    return (FalloffC(int(code), float(radius), float(support), address(table, np.float64),
+                     int(table.shape[0])), (table,))
 
 
 def march_constants(settings, method_code: int, n_levels: int, reach: float,
@@ -95,10 +99,11 @@ def march_constants(settings, method_code: int, n_levels: int, reach: float,
                   float(reach), bool(converge))
 
 
-def direction_constants(camera, settings, j: int, limit: float, width: int) -> DirC:
-    """``DirC`` of half-direction ``j`` with its near-field stencil up to ``limit`` pixels
-    (see :func:`ssffao.reference.dense.march_samples` and
+def direction_constants(camera, settings, j: int, limit: float, width: int):
+    """``(DirC, arrays)`` of half-direction ``j`` with its near-field stencil up to
+    ``limit`` pixels (see :func:`ssffao.reference.dense.march_samples` and
     :func:`~ssffao.reference.dense.march_stencil`) for a buffer ``width`` pixels wide."""
+    from .memory import address
     from ..reference.dense import march_samples, march_stencil
     from ..reference.slices import directions, orientation_of, t_axis
     n = settings.directions
@@ -109,11 +114,13 @@ def direction_constants(camera, settings, j: int, limit: float, width: int) -> D
     t, kinds = march_samples(alpha, limit, settings)
     dr, dc, w = march_stencil(alpha, t, kinds)
     reach = int(max(np.abs(dr).max(initial=0), np.abs(dc).max(initial=0)))
-    return DirC(int(sigma), math.cos(alpha), math.sin(alpha), math.cos(alpha_k),
-                math.sin(alpha_k), float(thx), float(thy), float(tlen),
-                np.ascontiguousarray(t, np.float64), np.ascontiguousarray(w, np.float64),
-                np.ascontiguousarray(dr, np.int64), np.ascontiguousarray(dc, np.int64),
-                np.ascontiguousarray(dr * int(width) + dc, np.int64), reach)
+    tw = np.ascontiguousarray(np.concatenate([t[:, None], w], axis=1), np.float64)
+    off = np.ascontiguousarray(dr * int(width) + dc, np.int64)
+    rc = np.ascontiguousarray(np.concatenate([dr, dc], axis=1), np.int64)
+    return (DirC(int(sigma), math.cos(alpha), math.sin(alpha), math.cos(alpha_k),
+                 math.sin(alpha_k), float(thx), float(thy), float(tlen), int(len(t)),
+                 address(tw, np.float64), address(off, np.int64), address(rc, np.int64),
+                 reach), (tw, off, rc))
 
 
 def grid_constants(grid) -> GridC:

@@ -18,6 +18,7 @@ import math
 import numba
 
 from .config import INLINE, JIT
+from .memory import load_i64
 from .proxy import sector_sums
 from .slices import PREV_POINT, PREV_SKIRT, raise_interval
 
@@ -54,6 +55,7 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     ga, gb = hs * va - hc * ta, hs * vb - hc * tb
     p_g = pa * ga + pb * gb
     p_t = pa * ta + pb * tb
+    p_v = pa * va + pb * vb
     level = 0
     size = b0
     idx = x // b0
@@ -76,15 +78,15 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
             idx >>= 1
         x = idx * size
         k = idx if sigma > 0 else idx - 1
-        kk = k - px.k0[level]
-        nb = px.nb[level]
+        kk = k - load_i64(px.k0, level)
+        nb = load_i64(px.nb, level)
         if kk < 0 or kk >= nb:
             if lazy:
                 qa, qb = q_a / q_n, q_b / q_n
             return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0
         last = abs(x - s_p) >= r_reach
         r = abs(x + sigma * size / 2.0 - s_p)
-        sum_a, sum_b, cnt = sector_sums(px.data, px.off[level], nb, nl, line, kk,
+        sum_a, sum_b, cnt = sector_sums(px.data, load_i64(px.off, level), nb, nl, line, kk,
                                         half_width(r, mc.hw_scale))
         n += 1
         if cnt == 0:
@@ -94,6 +96,11 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
             if sigma < 0:
                 sum_a = -sum_a
             if sum_a * ta + sum_b * tb > cnt * p_t and sum_a * ga + sum_b * gb > cnt * p_g:
+                # the next tests need only the new horizon's direction, n (S - P)
+                nv = sum_a * va + sum_b * vb - cnt * p_v
+                nt = sum_a * ta + sum_b * tb - cnt * p_t
+                ga, gb = nt * va - nv * ta, nt * vb - nv * tb
+                p_g = pa * ga + pb * gb
                 sa, sb = sum_a / cnt, sum_b / cnt
                 wa, wb = sa - pa, sb - pb
                 if lazy:
@@ -107,8 +114,6 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
                 d_int += di
                 raises += 1
                 wide += wd
-                ga, gb = hs * va - hc * ta, hs * vb - hc * tb
-                p_g = pa * ga + pb * gb
             kind = PREV_POINT
             lazy = True
             q_a, q_b, q_n = sum_a, sum_b, cnt

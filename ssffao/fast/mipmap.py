@@ -14,6 +14,7 @@ import numpy as np
 
 from ..reference.mipmap import depth_pyramid, mip_level  # noqa: F401 (pure setup, shared)
 from .config import INLINE, JIT
+from .memory import address, load_f64, load_i64, load_u8
 from .sheet import on_hull, sample_sheet
 from .slices import PREV_POINT, PREV_SKIRT, above_horizon, raise_interval
 
@@ -26,29 +27,33 @@ PyramidC = namedtuple("PyramidC", [
     "off",       # (M,) int64: first texel of each level
     "heights",   # (M,) int64
     "widths",    # (M,) int64
+    "n_mips",    # M
 ])
 
 
-def pack_pyramid(pyramid) -> PyramidC:
-    """The pyramid of :func:`depth_pyramid` as one ``PyramidC``."""
+def pack_pyramid(pyramid):
+    """``(PyramidC, arrays)`` of the pyramid of :func:`depth_pyramid`."""
     shapes = np.array([lv[0].shape for lv in pyramid], np.int64)
     sizes = shapes[:, 0] * shapes[:, 1]
     off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    values = np.ascontiguousarray(np.concatenate([lv[0].ravel() for lv in pyramid]))
-    valid = np.ascontiguousarray(np.concatenate([lv[1].ravel() for lv in pyramid]))
-    return PyramidC(values, valid, off, np.ascontiguousarray(shapes[:, 0]),
-                    np.ascontiguousarray(shapes[:, 1]))
+    values = np.ascontiguousarray(np.concatenate([lv[0].ravel() for lv in pyramid]), np.float64)
+    valid = np.ascontiguousarray(np.concatenate([lv[1].ravel() for lv in pyramid]), bool)
+    hs = np.ascontiguousarray(shapes[:, 0])
+    ws = np.ascontiguousarray(shapes[:, 1])
+    return (PyramidC(address(values, np.float64), address(valid, bool), address(off, np.int64),
+                     address(hs, np.int64), address(ws, np.int64), len(pyramid)),
+            (values, valid, off, hs, ws))
 
 
-def empty_pyramid() -> PyramidC:
-    one = np.ones(1, np.int64)
-    return PyramidC(np.zeros(1), np.zeros(1, bool), np.zeros(1, np.int64), one, one)
+def empty_pyramid():
+    """``(PyramidC, arrays)`` for the methods without a pyramid."""
+    return pack_pyramid([(np.zeros((1, 1)), np.zeros((1, 1), bool))])
 
 
 @numba.njit(**JIT)
 def sample_pyramid(pyr, level, u, v):
     """Bilinear, sky-aware depth of ``level`` at ``(u, v)`` (``inf`` if no texel)."""
-    h, w = pyr.heights[level], pyr.widths[level]
+    h, w = load_i64(pyr.heights, level), load_i64(pyr.widths, level)
     scale = float(1 << level)
     x = u / scale - 0.5
     y = v / scale - 0.5
@@ -63,9 +68,9 @@ def sample_pyramid(pyr, level, u, v):
             wgt = (fx if dc else 1.0 - fx) * (fy if dr else 1.0 - fy)
             r, c = r0 + dr, c0 + dc
             if wgt > 0.0 and r >= 0 and r < h and c >= 0 and c < w:
-                idx = pyr.off[level] + r * w + c
-                if pyr.valid[idx]:
-                    num += wgt * pyr.values[idx]
+                idx = load_i64(pyr.off, level) + r * w + c
+                if load_u8(pyr.valid, idx):
+                    num += wgt * load_f64(pyr.values, idx)
                     den += wgt
     if den > 0.0:
         return num / den
@@ -73,20 +78,21 @@ def sample_pyramid(pyr, level, u, v):
 
 
 @numba.njit(**INLINE)
-def point_far_march(fr, hc, hs, qa, qb, kind, q, pyr, mip, dirc, mc, fo, persp, rho0, kappa,
-                    u0, v0, s_p, x, t_reach):
+def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, kappa, u0,
+                    v0, s_p, x, t_reach):
     """Far field of the mipmap (``mip``) or sparse baseline from boundary ``x``: one point
     per bin, at its centre on the receiver's own line; the first bin centre at least
     ``t_reach`` pixels away is the last sample (the reach skip). Returns
     ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop)``."""
-    h, w = q.shape
+    h, w = sh.h, sh.w
+    persp = sh.persp
     pa, pb, va, vb, ta, tb, c, s = fr
     sigma = dirc.sigma
     b0 = mc.b0
     level = 0
     size = b0
     idx = x // b0
-    n_mips = pyr.heights.shape[0]
+    n_mips = pyr.n_mips
     d_int = 0.0
     n = 0
     raises = 0
@@ -111,7 +117,7 @@ def point_far_march(fr, hc, hs, qa, qb, kind, q, pyr, mip, dirc, mc, fo, persp, 
                 m = n_mips - 1
             d = sample_pyramid(pyr, m, u, v)
         else:
-            d = sample_sheet(q, persp, u, v)
+            d = sample_sheet(sh, u, v)
         n += 1
         t = sigma * (s_c - s_p)
         if d < math.inf:

@@ -25,7 +25,8 @@ import math
 import numba
 
 from .config import INLINE, JIT
-from .sheet import sample_sheet
+from .memory import load_f64, load_i64
+from .sheet import on_hull, sample_sheet
 from .slices import PREV_POINT, PREV_SKIRT, near_raise
 
 __all__ = ["near_march"]
@@ -33,34 +34,38 @@ __all__ = ["near_march"]
 
 @numba.njit(**JIT)
 def _test_coefficients(fr, hc, hs, rho0, tlen, kappa):
+    """``(C_0, C_1, K)`` of the raise test for the horizon direction ``(hc, hs)`` (any
+    length: the test is homogeneous in it)."""
     pa, pb, va, vb, ta, tb, c, s = fr
     ga, gb = hs * va - hc * ta, hs * vb - hc * tb
-    return (rho0 * ga + kappa * gb, tlen * ga, hs * (pa * va + pb * vb),
-            rho0 * ta + kappa * tb, tlen * ta)
+    return rho0 * ga + kappa * gb, tlen * ga, pa * ga + pb * gb
 
 
 @numba.njit(**INLINE)
-def near_march(fr, hc, hs, qa, qb, kind, q, qf, persp, row, col, dirc, rho0, kappa, limit,
-               t_reach, endpoint, fo, levels):
-    """Dense samples ``dirc.near_t[i] < limit`` along the half-direction from pixel
-    ``(row, col)``, starting from the horizon ``(hc, hs)`` and previous sample
-    ``(qa, qb)`` of ``kind``; the march takes the first sample at or beyond ``t_reach``
-    (pixels; the reach skip) and stops after it.
+def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit, t_reach,
+               endpoint, fo, levels):
+    """Dense samples ``t_i < limit`` of ``dirc``'s stencil along the half-direction from
+    pixel ``(row, col)``, from the horizon ``(hc, hs)`` and previous sample ``(qa, qb)`` of
+    ``kind``; the march takes the first sample at or beyond ``t_reach`` (pixels; the
+    reach skip) and stops after it.
 
-    ``q`` is the ``(H, W)`` sheet parameter (``qf`` the same, flat); ``rho0, kappa``: the receiver's in-plane ray.
+    ``sh``: the sheet (``SheetC``); ``rho0, kappa``: the receiver's in-plane ray.
     Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, reached)``.
     """
-    h, w = q.shape
+    h, w = sh.h, sh.w
+    q = sh.q
+    persp = sh.persp
     base = row * w + col
     tlen = dirc.tlen
-    near_t, near_w, dr, dc = dirc.near_t, dirc.near_w, dirc.near_dr, dirc.near_dc
-    off = dirc.near_off
+    tw, off, rc = dirc.near_tw, dirc.near_off, dirc.near_rc
     ext = dirc.near_reach
     # every stencil vertex inside the buffer: no bounds tests in the loop
     safe = row - ext >= 0 and col - ext >= 0 and row + ext < h and col + ext < w
     u0, v0 = col + 0.5, row + 0.5
     pa, pb, va, vb, ta, tb, c, s = fr
-    c0, c1, kk, r0, r1 = _test_coefficients(fr, hc, hs, rho0, tlen, kappa)
+    c0, c1, kk = _test_coefficients(fr, hc, hs, rho0, tlen, kappa)
+    r0, r1 = rho0 * ta + kappa * tb, tlen * ta          # rho_t(t) = r0 + t r1
+    p_v, p_t = pa * va + pb * vb, pa * ta + pb * tb
     d_int = 0.0
     n = 0
     raises = 0
@@ -70,57 +75,48 @@ def near_march(fr, hc, hs, qa, qb, kind, q, qf, persp, row, col, dirc, rho0, kap
     lazy = False
     t_prev = 0.0
     q_prev = 1.0
-    for i in range(near_t.shape[0]):
-        t = near_t[i]
+    for i in range(dirc.n_near):
+        t = load_f64(tw, 4 * i)
         if t >= limit:
             break
+        qs = -1.0
         if safe:
-            q1 = qf[base + off[i, 0]]
-            q2 = qf[base + off[i, 1]]
-            q3 = qf[base + off[i, 2]]
-            if not (q1 > 0.0 and q2 > 0.0 and q3 > 0.0):
-                n += 1
-                kind = PREV_SKIRT
-                lazy = False
-                if t >= t_reach:
-                    reached = True
-                    break
-                continue
-            qs = near_w[i, 0] * q1 + near_w[i, 1] * q2 + near_w[i, 2] * q3
+            q1 = load_f64(q, base + load_i64(off, 3 * i))
+            q2 = load_f64(q, base + load_i64(off, 3 * i + 1))
+            q3 = load_f64(q, base + load_i64(off, 3 * i + 2))
+            if min(q1, min(q2, q3)) > 0.0:
+                qs = (load_f64(tw, 4 * i + 1) * q1 + load_f64(tw, 4 * i + 2) * q2
+                      + load_f64(tw, 4 * i + 3) * q3)
         else:
             u = u0 + t * dirc.ca
             v = v0 + t * dirc.sa
-            lo = 0.5 - 1e-9
-            if not (u >= lo and v >= lo and u <= w - lo and v <= h - lo):
+            if not on_hull(u, v, h, w):
                 break
-            r_a, c_a = row + dr[i, 0], col + dc[i, 0]
-            r_b, c_b = row + dr[i, 1], col + dc[i, 1]
-            r_c, c_c = row + dr[i, 2], col + dc[i, 2]
+            r_a, r_b, r_c = (row + load_i64(rc, 6 * i), row + load_i64(rc, 6 * i + 1),
+                             row + load_i64(rc, 6 * i + 2))
+            c_a, c_b, c_c = (col + load_i64(rc, 6 * i + 3), col + load_i64(rc, 6 * i + 4),
+                             col + load_i64(rc, 6 * i + 5))
             if (min(r_a, r_b, r_c) >= 0 and min(c_a, c_b, c_c) >= 0
                     and max(r_a, r_b, r_c) < h and max(c_a, c_b, c_c) < w):
-                q1, q2, q3 = q[r_a, c_a], q[r_b, c_b], q[r_c, c_c]
-                if not (q1 > 0.0 and q2 > 0.0 and q3 > 0.0):
-                    n += 1
-                    kind = PREV_SKIRT
-                    lazy = False
-                    if t >= t_reach:
-                        reached = True
-                        break
-                    continue
-                qs = near_w[i, 0] * q1 + near_w[i, 1] * q2 + near_w[i, 2] * q3
+                q1 = load_f64(q, r_a * w + c_a)
+                q2 = load_f64(q, r_b * w + c_b)
+                q3 = load_f64(q, r_c * w + c_c)
+                if q1 > 0.0 and q2 > 0.0 and q3 > 0.0:
+                    qs = (load_f64(tw, 4 * i + 1) * q1 + load_f64(tw, 4 * i + 2) * q2
+                          + load_f64(tw, 4 * i + 3) * q3)
             else:
                 # a stencil leaving the buffer (its last row or column): the general sampler
-                d = sample_sheet(q, persp, u, v)
-                if not (d < math.inf):
-                    n += 1
-                    kind = PREV_SKIRT
-                    lazy = False
-                    if t >= t_reach:
-                        reached = True
-                        break
-                    continue
-                qs = 1.0 / d if persp else d
+                d = sample_sheet(sh, u, v)
+                if d < math.inf:
+                    qs = 1.0 / d if persp else d
         n += 1
+        if not (qs > 0.0):
+            kind = PREV_SKIRT
+            lazy = False
+            if t >= t_reach:
+                reached = True
+                break
+            continue
         rho = rho0 + t * tlen
         if persp:
             up = r0 + t * r1 > 0.0 and c0 + t * c1 > qs * kk
@@ -129,7 +125,12 @@ def near_march(fr, hc, hs, qa, qb, kind, q, qf, persp, row, col, dirc, rho0, kap
             wt = (rho - pa) * ta + (qs - pb) * tb
             up = wt > 0.0 and wv * hs > hc * wt
         if up:
+            # the next tests need only the new horizon's direction, q_S (S - P) (no
+            # division); the integral below is off their path
             if persp:
+                c0, c1, kk = _test_coefficients(fr, rho * va + kappa * vb - qs * p_v,
+                                                rho * ta + kappa * tb - qs * p_t, rho0, tlen,
+                                                kappa)
                 d = 1.0 / qs
                 sa, sb = d * rho, d * kappa
             else:
@@ -148,7 +149,6 @@ def near_march(fr, hc, hs, qa, qb, kind, q, qf, persp, row, col, dirc, rho0, kap
             d_int += di
             raises += 1
             wide += wd
-            c0, c1, kk, r0, r1 = _test_coefficients(fr, hc, hs, rho0, tlen, kappa)
         kind = PREV_POINT
         lazy = True
         t_prev = t

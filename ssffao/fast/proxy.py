@@ -25,7 +25,8 @@ from ..reference.proxy import (Proxy, ProxyLevel, SweepGrid, n_levels,  # noqa: 
 from ..settings import Settings
 from .config import INLINE, JIT, PARALLEL
 from .constants import camera_constants
-from .sheet import sample_sheet, sheet_param
+from .memory import address, load_f64
+from .sheet import sample_sheet, sheet_constants, sheet_param
 from .slices import ray_xy, t_axis_jit
 
 __all__ = ["SweepGrid", "ProxyLevel", "Proxy", "ProxyC", "sweep_grid", "n_levels",
@@ -38,6 +39,7 @@ ProxyC = namedtuple("ProxyC", [
     "nb",        # (L,) int64: bins per line of each level
     "k0",        # (L,) int64: index of each level's first bin
     "n_lines",   # sweep lines
+    "n_levels",  # L
 ])
 
 
@@ -55,7 +57,7 @@ def line_ray(cam, thx, thy, ca, sa, li):
 
 
 @numba.njit(**PARALLEL)
-def _line_samples(q, cam, alpha, line0, m0, a, b, valid):
+def _line_samples(sh, cam, alpha, line0, m0, a, b, valid):
     nl, ns = a.shape
     ca, sa = math.cos(alpha), math.sin(alpha)
     thx, thy, tlen = t_axis_jit(cam, alpha)
@@ -64,7 +66,7 @@ def _line_samples(q, cam, alpha, line0, m0, a, b, valid):
         rho0, kappa = line_ray(cam, thx, thy, ca, sa, li)
         for k in range(ns):
             s = m0 + k + 0.5
-            d = sample_sheet(q, cam.persp, s * ca - li * sa, s * sa + li * ca)
+            d = sample_sheet(sh, s * ca - li * sa, s * sa + li * ca)
             if d < math.inf:
                 rho = rho0 + s * tlen
                 if cam.persp:
@@ -83,8 +85,9 @@ def line_samples(gbuffer: GBuffer, grid: SweepGrid):
     b = np.empty_like(a)
     valid = np.empty(a.shape, bool)
     cam = camera_constants(gbuffer.camera)
-    _line_samples(sheet_param(gbuffer.depth, cam.persp), cam, grid.alpha, grid.line0, grid.m0,
-                  a, b, valid)
+    q = sheet_param(gbuffer.depth, cam.persp)
+    _line_samples(sheet_constants(q, cam.persp), cam, grid.alpha, grid.line0, grid.m0, a, b,
+                  valid)
     return a, b, valid
 
 
@@ -96,7 +99,7 @@ def _end_point(mp, mm, sb, cb):
 
 
 @numba.njit(**PARALLEL)
-def _build_lines(q, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, lev_off,
+def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, lev_off,
                  lev_nb, lev_k0, points, valid, support):
     """Per sweep line: level-0 bins from the sheet samples of steps ``m_lo .. m_hi - 1``,
     then every coarser level from its finer one. ``points[i, lev_off[l] + k]``."""
@@ -123,7 +126,7 @@ def _build_lines(q, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, l
             rem = lo - (lo // b0) * b0
             for m in range(lo, hi):
                 s = m + 0.5
-                d = sample_sheet(q, cam.persp, s * ca - li * sa, s * sa + li * ca)
+                d = sample_sheet(sh, s * ca - li * sa, s * sa + li * ca)
                 if d < math.inf:
                     rho = rho0 + s * tlen
                     if cam.persp:
@@ -244,21 +247,34 @@ def _build(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: int, m
         m_hi = np.full(grid.n_lines, grid.m0 + grid.n_steps, np.int64)
     else:
         m_lo, m_hi = (np.ascontiguousarray(x, np.int64) for x in m_range)
-    _build_lines(q, cam, grid.alpha, grid.line0, grid.m0, grid.m0 + grid.n_steps,
+    _build_lines(sheet_constants(q, cam.persp), cam, grid.alpha, grid.line0, grid.m0, grid.m0 + grid.n_steps,
                  settings.b0, settings.views, math.radians(settings.view_tilt_deg), m_lo,
                  m_hi, off, nb, k0, points, valid, support)
     return off, nb, k0, points, valid, support
 
 
 def build_packed(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: int, *,
-                 m_range=None, q=None) -> ProxyC:
-    """The proxy of one orientation as the sampling kernel reads it: ``levels`` LOD levels
-    (1 without LOD), steps ``m_range = (m_lo, m_hi)`` per line (default: all)."""
+                 m_range=None, q=None):
+    """``(ProxyC, arrays)``: the proxy of one orientation as the sampling kernel reads it,
+    ``levels`` LOD levels (1 without LOD), steps ``m_range = (m_lo, m_hi)`` per line
+    (default: all)."""
     off, nb, k0, points, valid, _ = _build(gbuffer, settings, grid, levels, m_range, q)
     data_off = np.concatenate([[0], np.cumsum(nb * (grid.n_lines + 1))[:-1]]).astype(np.int64)
     data = np.empty((int((nb * (grid.n_lines + 1)).sum()), 4))
     _running_sums(points, valid, off, nb, data_off, data)
-    return ProxyC(data, data_off, nb, k0, int(grid.n_lines))
+    nb = np.ascontiguousarray(nb, np.int64)
+    k0 = np.ascontiguousarray(k0, np.int64)
+    return (ProxyC(address(data, np.float64), address(data_off, np.int64),
+                   address(nb, np.int64), address(k0, np.int64), int(grid.n_lines),
+                   int(levels)), (data, data_off, nb, k0))
+
+
+def empty_proxy():
+    """``(ProxyC, arrays)`` for the methods without a proxy."""
+    z = np.zeros(4)
+    i = np.zeros(1, np.int64)
+    return ProxyC(address(z, np.float64), address(i, np.int64), address(i, np.int64),
+                  address(i, np.int64), 0, 1), (z, i)
 
 
 def build_proxy(gbuffer: GBuffer, settings: Settings, alpha: float, *, max_level=None,
@@ -356,25 +372,32 @@ def running_sums(level: ProxyLevel) -> ProxyLevel:
 def sector_sums(data, base, nb, nl, line, k, h):
     """Sums over the centred, shrinking sector window (see
     :func:`ssffao.reference.proxy.sector_average`) of bin ``k`` of the level whose rows
-    start at ``base``: ``(sum a, sum b, n)``, ``n = 2 h' + 1`` lines (0: no data).
+    start at row ``base`` of ``data`` (an address): ``(sum a, sum b, n)``, ``n = 2 h' + 1``
+    lines (0: no data).
 
     The shrink is exact and O(1): the largest half-width with data on every line is
-    stored per line (``data[..., 3]``), and ``h' = min(h, that)`` is what the
-    reference's search finds (a window with data everywhere stays so when it shrinks)."""
+    stored per line (column 3), and ``h' = min(h, that)`` is what the reference's search
+    finds (a window with data everywhere stays so when it shrinks)."""
     if line < 0 or line >= nl or k < 0 or k >= nb:
         return 0.0, 0.0, 0
-    base = base + k * (nl + 1) + line
-    lo_i = base - h
-    hi_i = base + h + 1
-    if line - h < 0 or line + h >= nl or data[hi_i, 2] - data[lo_i, 2] != 2 * h + 1:
-        hh = int(data[base, 3])
+    row = base + k * (nl + 1) + line
+    lo = 4 * (row - h)
+    hi = 4 * (row + h + 1)
+    if line - h < 0 or line + h >= nl or load_f64(data, hi + 2) - load_f64(data, lo + 2) != 2 * h + 1:
+        hh = int(load_f64(data, 4 * row + 3))
         if hh < 0:
             return 0.0, 0.0, 0
         if hh < h:
             h = hh
-        lo_i = base - h
-        hi_i = base + h + 1
-    return data[hi_i, 0] - data[lo_i, 0], data[hi_i, 1] - data[lo_i, 1], 2 * h + 1
+        lo = 4 * (row - h)
+        hi = 4 * (row + h + 1)
+    return (load_f64(data, hi) - load_f64(data, lo),
+            load_f64(data, hi + 1) - load_f64(data, lo + 1), 2 * h + 1)
+
+
+@numba.njit(**JIT)
+def _sector_sums_at(data, nb, nl, line, k, h):
+    return sector_sums(data, 0, nb, nl, line, k, h)
 
 
 def sector_average(level: ProxyLevel, line, bin_, half_width):
@@ -389,9 +412,10 @@ def sector_average(level: ProxyLevel, line, bin_, half_width):
     half_width = np.broadcast_to(np.asarray(half_width, np.int64), line.shape)
     out = np.zeros(line.shape + (2,))
     ok = np.zeros(line.shape, bool)
+    addr = address(data, np.float64)
     for i in range(line.size):
-        sa, sb, n = sector_sums(data, 0, nb, nl, int(line.flat[i]), int(bin_.flat[i]),
-                                int(half_width.flat[i]))
+        sa, sb, n = _sector_sums_at(addr, nb, nl, int(line.flat[i]), int(bin_.flat[i]),
+                                    int(half_width.flat[i]))
         if n > 0:
             out.reshape(-1, 2)[i] = sa / n, sb / n
             ok.flat[i] = True

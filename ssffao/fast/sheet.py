@@ -1,8 +1,9 @@
 """The sheet sampler of :mod:`ssffao.geometry` as a Numba device function.
 
-The buffer is passed as ``q``: ``1/d`` under perspective, ``d`` for orthographic, and
-``0`` (perspective) or ``-1`` (orthographic) for sky, so "valid" is just ``q > 0`` at the
-three vertices of the triangle.
+The buffer is the sheet parameter ``q``: ``1/d`` under perspective, ``d`` for
+orthographic, and ``<= 0`` for sky (:func:`ssffao.geometry.sheet_param`), so "valid" is
+just ``q > 0`` at the vertices. The kernels receive it as a ``SheetC`` record: its
+address (:mod:`ssffao.fast.memory`), shape and camera kind.
 """
 
 from __future__ import annotations
@@ -12,23 +13,38 @@ import math
 import numba
 import numpy as np
 
-from .config import JIT
-from ..geometry import HULL_TOL
+from collections import namedtuple
 
-__all__ = ["sheet_param", "sample_sheet", "on_hull"]
+from ..geometry import HULL_TOL
+from .config import INLINE, JIT
+from .memory import address, load_f64
+
+__all__ = ["SheetC", "sheet_param", "sheet_constants", "sample_sheet", "on_hull"]
+
+SheetC = namedtuple("SheetC", [
+    "q",         # address of the (h, w) float64 sheet parameter, row-major
+    "h", "w",    # buffer shape
+    "persp",     # perspective (q = 1/d) or orthographic (q = d)
+])
 
 
 def sheet_param(depth, perspective: bool) -> np.ndarray:
-    """The kernels' ``q`` buffer (C-contiguous float64)."""
+    """The kernels' ``q`` buffer (C-contiguous float64): ``1/d`` or ``d``, sky ``-1``."""
     d = np.asarray(depth, np.float64)
-    if perspective:
-        q = 1.0 / d
-    else:
-        q = np.where(np.isfinite(d), d, -1.0)
+    with np.errstate(divide="ignore"):
+        q = 1.0 / d if perspective else d.copy()
+    q[~np.isfinite(d)] = -1.0
     return np.ascontiguousarray(q)
 
 
-@numba.njit(inline="always", **JIT)
+def sheet_constants(q: np.ndarray, perspective: bool) -> SheetC:
+    """``SheetC`` of a ``q`` buffer of :func:`sheet_param` (keep ``q`` alive while it is
+    used)."""
+    h, w = q.shape
+    return SheetC(address(q, np.float64), int(h), int(w), bool(perspective))
+
+
+@numba.njit(**INLINE)
 def on_hull(u, v, h, w):
     """``(u, v)`` lies in the hull of the pixel centres of an ``h x w`` buffer, with the
     slack :data:`~ssffao.geometry.HULL_TOL`."""
@@ -36,10 +52,11 @@ def on_hull(u, v, h, w):
     return u >= lo and v >= lo and u <= w - lo and v <= h - lo
 
 
-@numba.njit(inline="always", **JIT)
-def sample_sheet(q, persp, u, v):
-    """Depth of the sheet at screen point ``(u, v)``, ``inf`` for sky / outside."""
-    h, w = q.shape
+@numba.njit(**JIT)
+def sample_sheet(sh, u, v):
+    """Depth of the sheet ``sh`` at screen point ``(u, v)``, ``inf`` for sky / outside
+    (the rules of :func:`ssffao.geometry.sample_sheet`)."""
+    h, w = sh.h, sh.w
     x = u - 0.5
     y = v - 0.5
     tol = HULL_TOL
@@ -56,42 +73,43 @@ def sample_sheet(q, persp, u, v):
     r0 = min(max(int(math.floor(y)), 0), h - 2)
     fx = x - c0
     fy = y - r0
+    q = sh.q
     if on_col or on_row:
         ca = c0 + 1 if fx > 0.5 else c0        # the column / row the point is on
         ra = r0 + 1 if fy > 0.5 else r0
         if on_col and on_row:
-            qs = q[ra, ca]
+            qs = load_f64(q, ra * w + ca)
             if not (qs > 0.0):
                 return math.inf
         elif on_col:
-            qa, qb = q[r0, ca], q[r0 + 1, ca]
+            qa, qb = load_f64(q, r0 * w + ca), load_f64(q, (r0 + 1) * w + ca)
             if not (qa > 0.0 and qb > 0.0):
                 return math.inf
             qs = (1.0 - fy) * qa + fy * qb
         else:
-            qa, qb = q[ra, c0], q[ra, c0 + 1]
+            qa, qb = load_f64(q, ra * w + c0), load_f64(q, ra * w + c0 + 1)
             if not (qa > 0.0 and qb > 0.0):
                 return math.inf
             qs = (1.0 - fx) * qa + fx * qb
     elif on_dia:
-        qa, qb = q[r0, c0], q[r0 + 1, c0 + 1]
+        qa, qb = load_f64(q, r0 * w + c0), load_f64(q, (r0 + 1) * w + c0 + 1)
         if not (qa > 0.0 and qb > 0.0):
             return math.inf
         qs = (1.0 - fy) * qa + fy * qb
     elif fx >= fy:
-        q00 = q[r0, c0]
-        q11 = q[r0 + 1, c0 + 1]
-        q01 = q[r0, c0 + 1]
+        q00 = load_f64(q, r0 * w + c0)
+        q11 = load_f64(q, (r0 + 1) * w + c0 + 1)
+        q01 = load_f64(q, r0 * w + c0 + 1)
         if not (q00 > 0.0 and q01 > 0.0 and q11 > 0.0):
             return math.inf
         qs = q00 + fx * (q01 - q00) + fy * (q11 - q01)
     else:
-        q00 = q[r0, c0]
-        q11 = q[r0 + 1, c0 + 1]
-        q10 = q[r0 + 1, c0]
+        q00 = load_f64(q, r0 * w + c0)
+        q11 = load_f64(q, (r0 + 1) * w + c0 + 1)
+        q10 = load_f64(q, (r0 + 1) * w + c0)
         if not (q00 > 0.0 and q10 > 0.0 and q11 > 0.0):
             return math.inf
         qs = q00 + fy * (q10 - q00) + fx * (q11 - q10)
-    if persp:
+    if sh.persp:
         return 1.0 / qs
     return qs

@@ -17,10 +17,11 @@ import math
 import numba
 import numpy as np
 
-from ..falloff import RATIONAL, falloff_eval
+from ..falloff import RATIONAL, TABLE, falloff_named, table_position
 from ..reference.slices import (CLIP_EPS, NARROW_SIN, PREV_NONE, PREV_POINT,  # noqa: F401
                                 PREV_SKIRT, directions, orientation_of, t_axis)
 from .config import INLINE, JIT, PARALLEL
+from .memory import load_f64
 
 __all__ = ["directions", "orientation_of", "quadrature_levels", "receiver_frame",
            "start_horizon", "above_horizon", "raise_interval", "slice_weights",
@@ -120,6 +121,21 @@ def _half(c, s):
 
 
 @numba.njit(**INLINE)
+def falloff_value(fo, d):
+    """``F(d)`` of the falloff record ``fo`` (a user falloff reads its table)."""
+    if fo.code == TABLE:
+        n = fo.table_n - 1
+        i, f = table_position(fo.radius, fo.support, n, d)
+        if i < 0:
+            return 0.0
+        t0 = load_f64(fo.table, i)
+        if i >= n:
+            return t0
+        return t0 + f * (load_f64(fo.table, i + 1) - t0)
+    return falloff_named(fo.code, fo.radius, d)
+
+
+@numba.njit(**INLINE)
 def _falloff_at(fo, inv_r, num, den, nn):
     """``F(D)`` at the distance ``D = |num| sqrt(nn) / |den|`` (the rational falloff without
     forming ``D``: ``den^2 / (den^2 + (num / R)^2 nn)``)."""
@@ -127,8 +143,7 @@ def _falloff_at(fo, inv_r, num, den, nn):
         k = num * inv_r
         d2 = den * den
         return d2 / (d2 + k * k * nn)
-    return falloff_eval(fo.code, fo.radius, fo.table, fo.support,
-                        abs(num / den) * (math.sqrt(nn) if nn != 1.0 else 1.0))
+    return falloff_value(fo, abs(num / den) * (math.sqrt(nn) if nn != 1.0 else 1.0))
 
 
 @numba.njit(**INLINE)
@@ -177,10 +192,9 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, xc, xs, ec, es, segment, len1
             if (cr > 0.0 and 0.0 <= lam <= cr) or (cr < 0.0 and cr <= lam <= 0.0):
                 f = _falloff_at(fo, inv_r, d_num, cr, nn)
             elif (cr > 0.0 and lam > cr) or (cr < 0.0 and lam < cr):
-                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support, len1)
+                f = falloff_value(fo, len1)
             else:
-                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support,
-                                 math.sqrt(xc * xc + xs * xs))
+                f = falloff_value(fo, math.sqrt(xc * xc + xs * xs))
         else:
             # the half-line is hit at distance d_num / cr where that and mu = lam / cr are
             # both >= 0
@@ -212,7 +226,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
     measure = (c / 2 * (hs * hs - uss * uss) + s / 2 * delta
                - s / 2 * (hs * hc - uss * usc))
     if endpoint or kind == PREV_NONE:
-        return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc,
+        return (measure * falloff_value(fo, ln), usc,
                 uss, False)
     inv_r = 1.0 / fo.radius
     segment = kind == PREV_POINT
@@ -229,7 +243,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
         # the mean (g cancels), unless g vanishes
         oc, os_ = wv + ln * hc, wt + ln * hs
         if not ((c * oc + s * os_) * os_ > 0.0):
-            return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln),
+            return (measure * falloff_value(fo, ln),
                     usc, uss, False)
         nn = (oc * oc + os_ * os_) * (il * il)
         cr = (oc * es - os_ * ec) * il
@@ -239,10 +253,9 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
             if (cr > 0.0 and 0.0 <= lam <= cr) or (cr < 0.0 and cr <= lam <= 0.0):
                 f = _falloff_at(fo, inv_r, d_num, cr, nn)
             elif (cr > 0.0 and lam > cr) or (cr < 0.0 and lam < cr):
-                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln)
+                f = falloff_value(fo, ln)
             else:
-                f = falloff_eval(fo.code, fo.radius, fo.table, fo.support,
-                                 math.sqrt(xc * xc + xs * xs))
+                f = falloff_value(fo, math.sqrt(xc * xc + xs * xs))
         else:
             f = 0.0
             if cr != 0.0 and (lam == 0.0 or (lam > 0.0) == (cr > 0.0)) and (
@@ -253,7 +266,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
                               ln, fo, inv_r, levels)
     if den > 0.0:
         return measure * (num / den), usc, uss, k1 > 1
-    return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc, uss,
+    return (measure * falloff_value(fo, ln), usc, uss,
             k1 > 1)
 
 
@@ -280,7 +293,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
     measure = (c / 2 * (hs * hs - uss * uss) + s / 2 * delta
                - s / 2 * (hs * hc - uss * usc))
     if endpoint or kind == PREV_NONE:
-        return (measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc,
+        return (measure * falloff_value(fo, ln), usc,
                 uss, False)
     inv_r = 1.0 / fo.radius
     if kind == PREV_SKIRT:
@@ -354,7 +367,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                 num, den = n1 + n2, d1 + d2
     if den > 0.0:
         return measure * (num / den), usc, uss, wide
-    return measure * falloff_eval(fo.code, fo.radius, fo.table, fo.support, ln), usc, uss, wide
+    return measure * falloff_value(fo, ln), usc, uss, wide
 
 
 @numba.njit(**PARALLEL)
