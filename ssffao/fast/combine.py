@@ -63,13 +63,13 @@ def near_end_int(s_p, sigma, near_radius, b0):
 
 
 @numba.njit(**INLINE)
-def march_receiver(mc, cam, fo, sh, row, col, d, nx, ny, nz, dirc, px, pyr, line0, c_i,
+def march_receiver(mc, cam, fo, sh, row, col, fr, rho0, kappa, dirc, px, pyr, line0, c_i,
                    slope, q_first, q_step, s_lo, s_hi, counters):
-    """One receiver-direction: near field, then far field. Returns ``(I, I_far)``;
-    ``counters`` (int64 array, ``_STATS`` order) accumulates what was done."""
+    """One receiver-direction (frame ``fr``, in-plane ray ``(rho0, kappa)``): near field,
+    then far field. Returns ``(I, I_far)``; ``counters`` (int64 array, ``_STATS`` order)
+    accumulates what was done."""
     u0, v0 = col + 0.5, row + 0.5
     persp = cam.persp
-    rho0, kappa, fr = receiver_frame(cam, dirc.thx, dirc.thy, u0, v0, d, nx, ny, nz)
     hc, hs = start_horizon(fr[6], fr[7])
     sigma = dirc.sigma
     from_receiver = mc.method == M_DENSE or not mc.far_only
@@ -138,13 +138,21 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
         counters = np.zeros(stats.shape[1], np.int64)
         for o in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
             i = order[o]
+            row, col = rows[i], cols[i]
+            rho0, kappa, fr = receiver_frame(cam, dir_pos.thx, dir_pos.thy, col + 0.5,
+                                             row + 0.5, ds[i], nrm[i, 0], nrm[i, 1], nrm[i, 2])
             total = 0.0
             far = 0.0
             for sense in range(2):
-                dirc = dir_pos if sense == 0 else dir_neg
-                t, f = march_receiver(mc, cam, fo, sh, rows[i], cols[i], ds[i], nrm[i, 0],
-                                      nrm[i, 1], nrm[i, 2], dirc, px, pyr, line0, c_i, slope,
-                                      q_first, q_step, s_lo, s_hi, counters)
+                if sense == 1:
+                    # the opposite half-direction: T^ flips, so a, rho and the t-components
+                    # of the frame change sign (exactly: what receiver_frame would compute)
+                    pa, pb, va, vb, ta, tb, c, s = fr
+                    fr = (-pa, pb, -va, vb, ta, -tb, c, -s)
+                    rho0 = -rho0
+                t, f = march_receiver(mc, cam, fo, sh, row, col, fr, rho0, kappa,
+                                      dir_pos if sense == 0 else dir_neg, px, pyr, line0, c_i,
+                                      slope, q_first, q_step, s_lo, s_hi, counters)
                 total += t
                 far += f
             out_total[i] += weights[i] * total

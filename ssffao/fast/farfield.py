@@ -33,6 +33,36 @@ def half_width(r, hw_scale):
     return int(h) if h > 0 else 0
 
 
+@numba.njit(**JIT)
+def _rises(nxt, ratio, x, sigma, s_p):
+    """The schedule's rule (:class:`ssffao.reference.schedule.FarSchedule`): at boundary
+    ``x`` the level may rise to bins of ``nxt`` steps."""
+    return not (nxt > ratio * abs(x + sigma * nxt / 2.0 - s_p))
+
+
+@numba.njit(**JIT)
+def level_run(idx, size, sigma, s_p, ratio):
+    """How many bins of ``size`` steps the schedule takes from boundary ``idx * size``
+    before the level rises: the first ``j >= 0`` with ``idx + sigma j`` even (a boundary of
+    the next level) where the rule holds. The rule is monotone in the distance ahead,
+    so ``j`` is found from the threshold distance and then checked exactly."""
+    nxt = size << 1
+    if ratio < 2.0:
+        need = nxt * (1.0 / ratio - 0.5)           # distance ahead where bins of nxt fit
+        j = int(math.ceil((need + sigma * s_p) / size - sigma * idx))
+        if j < 0:
+            j = 0
+    else:
+        j = 0
+    if ((idx + sigma * j) & 1) != 0:
+        j += 1
+    while j >= 2 and _rises(nxt, ratio, (idx + sigma * (j - 2)) * size, sigma, s_p):
+        j -= 2
+    while not _rises(nxt, ratio, (idx + sigma * j) * size, sigma, s_p):
+        j += 2
+    return j
+
+
 @numba.njit(**INLINE)
 def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_p, line,
               x, r_reach):
@@ -63,63 +93,67 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     n = 0
     raises = 0
     wide = 0
+    stop = 0
     # the previous sample as its window sums, divided only when a raise needs it
     lazy = False
     q_a = q_b = 0.0
     q_n = 1
-    while True:
-        # rise while x is a boundary of the next level and its bins fit the spacing
-        while level + 1 < n_lev and (idx & 1) == 0:
-            nxt = size << 1
-            if nxt > mc.ratio * abs(idx * size + sigma * nxt / 2.0 - s_p):
-                break
-            level += 1
-            size = nxt
-            idx >>= 1
-        x = idx * size
-        k = idx if sigma > 0 else idx - 1
-        kk = k - load_i64(px.k0, level)
+    done = False
+    while not done:
+        # the bins of this level: until the next level's bins fit (the last level: all)
+        run = level_run(idx, size, sigma, s_p, mc.ratio) if level + 1 < n_lev else 1 << 62
+        k0 = load_i64(px.k0, level)
         nb = load_i64(px.nb, level)
-        if kk < 0 or kk >= nb:
-            if lazy:
-                qa, qb = q_a / q_n, q_b / q_n
-            return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0
-        last = abs(x - s_p) >= r_reach
-        r = abs(x + sigma * size / 2.0 - s_p)
-        sum_a, sum_b, cnt = sector_sums(px.data, load_i64(px.off, level), nb, nl, line, kk,
-                                        half_width(r, mc.hw_scale))
-        n += 1
-        if cnt == 0:
-            kind = PREV_SKIRT
-            lazy = False
-        else:
-            if sigma < 0:
-                sum_a = -sum_a
-            if sum_a * ta + sum_b * tb > cnt * p_t and sum_a * ga + sum_b * gb > cnt * p_g:
-                # the next tests need only the new horizon's direction, n (S - P)
-                nv = sum_a * va + sum_b * vb - cnt * p_v
-                nt = sum_a * ta + sum_b * tb - cnt * p_t
-                ga, gb = nt * va - nv * ta, nt * vb - nv * tb
-                p_g = pa * ga + pb * gb
-                sa, sb = sum_a / cnt, sum_b / cnt
-                wa, wb = sa - pa, sb - pb
-                if lazy:
-                    qa, qb = q_a / q_n, q_b / q_n
-                # the view ray through the bin's first sample (half a step inside it)
-                ea = rho0 + (sigma * (x - s_p) + 0.5) * tlen
-                eb = kappa if persp else 1.0
-                di, hc, hs, wd = raise_interval(fr, hc, hs, sa, sb, wa * va + wb * vb,
-                                                wa * ta + wb * tb, kind, qa, qb, True, ea,
-                                                eb, persp, mc.endpoint, fo, mc.levels)
-                d_int += di
-                raises += 1
-                wide += wd
-            kind = PREV_POINT
-            lazy = True
-            q_a, q_b, q_n = sum_a, sum_b, cnt
-        if last:
-            break
-        idx += sigma
+        base = load_i64(px.off, level)
+        for j in range(run):
+            x = idx * size
+            kk = (idx if sigma > 0 else idx - 1) - k0
+            if kk < 0 or kk >= nb:
+                done = True
+                break
+            ahead = sigma * (x - s_p)                  # the bin's near boundary, ahead
+            sum_a, sum_b, cnt = sector_sums(px.data, base, nb, nl, line, kk,
+                                            half_width(ahead + size / 2.0, mc.hw_scale))
+            n += 1
+            if cnt == 0:
+                kind = PREV_SKIRT
+                lazy = False
+            else:
+                if sigma < 0:
+                    sum_a = -sum_a
+                if (sum_a * ta + sum_b * tb > cnt * p_t
+                        and sum_a * ga + sum_b * gb > cnt * p_g):
+                    # the next tests need only the new horizon's direction, n (S - P)
+                    nv = sum_a * va + sum_b * vb - cnt * p_v
+                    nt = sum_a * ta + sum_b * tb - cnt * p_t
+                    ga, gb = nt * va - nv * ta, nt * vb - nv * tb
+                    p_g = pa * ga + pb * gb
+                    sa, sb = sum_a / cnt, sum_b / cnt
+                    wa, wb = sa - pa, sb - pb
+                    if lazy:
+                        qa, qb = q_a / q_n, q_b / q_n
+                    # the view ray through the bin's first sample (half a step inside it)
+                    ea = rho0 + (ahead + 0.5) * tlen
+                    eb = kappa if persp else 1.0
+                    di, hc, hs, wd = raise_interval(fr, hc, hs, sa, sb, wa * va + wb * vb,
+                                                    wa * ta + wb * tb, kind, qa, qb, True, ea,
+                                                    eb, persp, mc.endpoint, fo, mc.levels)
+                    d_int += di
+                    raises += 1
+                    wide += wd
+                kind = PREV_POINT
+                lazy = True
+                q_a, q_b, q_n = sum_a, sum_b, cnt
+            idx += sigma
+            if ahead >= r_reach:
+                done = True
+                stop = 1
+                break
+        if not done:
+            # the level rises (possibly by more than one: the next runs are then empty)
+            level += 1
+            size <<= 1
+            idx >>= 1
     if lazy:
         qa, qb = q_a / q_n, q_b / q_n
-    return hc, hs, qa, qb, kind, d_int, n, raises, wide, 1
+    return hc, hs, qa, qb, kind, d_int, n, raises, wide, stop

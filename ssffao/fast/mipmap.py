@@ -16,6 +16,7 @@ from ..reference.mipmap import depth_pyramid, mip_level  # noqa: F401 (pure setu
 from .config import INLINE, JIT
 from .memory import address, load_f64, load_i64, load_u8
 from .sheet import on_hull, sample_sheet
+from .farfield import level_run
 from .slices import PREV_POINT, PREV_SKIRT, above_horizon, raise_interval
 
 __all__ = ["depth_pyramid", "mip_level", "PyramidC", "pack_pyramid", "sample_pyramid",
@@ -98,46 +99,43 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
     raises = 0
     wide = 0
     while True:
-        while level + 1 < mc.n_levels and (idx & 1) == 0:
-            nxt = size << 1
-            if nxt > mc.ratio * abs(idx * size + sigma * nxt / 2.0 - s_p):
-                break
-            level += 1
-            size = nxt
-            idx >>= 1
-        x = idx * size
-        s_c = x + sigma * size / 2.0
-        u = u0 + (s_c - s_p) * dirc.ca_k
-        v = v0 + (s_c - s_p) * dirc.sa_k
-        if not on_hull(u, v, h, w):
-            return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0
-        if mip:
-            m = int(round(math.log2(size)))
-            if m > n_mips - 1:
-                m = n_mips - 1
-            d = sample_pyramid(pyr, m, u, v)
-        else:
-            d = sample_sheet(sh, u, v)
-        n += 1
-        t = sigma * (s_c - s_p)
-        if d < math.inf:
-            rho = rho0 + t * dirc.tlen
-            if persp:
-                sa, sb = d * rho, d * kappa
+        run = level_run(idx, size, sigma, s_p, mc.ratio) if level + 1 < mc.n_levels else 1 << 62
+        m = int(round(math.log2(size)))
+        if m > n_mips - 1:
+            m = n_mips - 1
+        for j in range(run):
+            s_c = idx * size + sigma * size / 2.0             # the bin centre
+            t = sigma * (s_c - s_p)                            # ... its distance ahead
+            u = u0 + (s_c - s_p) * dirc.ca_k
+            v = v0 + (s_c - s_p) * dirc.sa_k
+            if not on_hull(u, v, h, w):
+                return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0
+            if mip:
+                d = sample_pyramid(pyr, m, u, v)
             else:
-                sa, sb = rho, d
-            wa, wb = sa - pa, sb - pb
-            wv, wt = wa * va + wb * vb, wa * ta + wb * tb
-            if above_horizon(wv, wt, hc, hs):
-                di, hc, hs, wd = raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb,
-                                                False, 0.0, 0.0, persp, mc.endpoint, fo,
-                                                mc.levels)
-                d_int += di
-                raises += 1
-                wide += wd
-            qa, qb, kind = sa, sb, PREV_POINT
-        else:
-            kind = PREV_SKIRT
-        if t >= t_reach:
-            return hc, hs, qa, qb, kind, d_int, n, raises, wide, 1
-        idx += sigma
+                d = sample_sheet(sh, u, v)
+            n += 1
+            if d < math.inf:
+                rho = rho0 + t * dirc.tlen
+                if persp:
+                    sa, sb = d * rho, d * kappa
+                else:
+                    sa, sb = rho, d
+                wa, wb = sa - pa, sb - pb
+                wv, wt = wa * va + wb * vb, wa * ta + wb * tb
+                if above_horizon(wv, wt, hc, hs):
+                    di, hc, hs, wd = raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb,
+                                                    False, 0.0, 0.0, persp, mc.endpoint, fo,
+                                                    mc.levels)
+                    d_int += di
+                    raises += 1
+                    wide += wd
+                qa, qb, kind = sa, sb, PREV_POINT
+            else:
+                kind = PREV_SKIRT
+            if t >= t_reach:
+                return hc, hs, qa, qb, kind, d_int, n, raises, wide, 1
+            idx += sigma
+        level += 1
+        size <<= 1
+        idx >>= 1

@@ -101,13 +101,44 @@ def above_horizon(wv, wt, hc, hs):
     return wt > 0.0 and wv * hs > hc * wt
 
 
+# atan on [0, tan(3 pi / 8)] after Cephes' atan.c (S. L. Moshier): a rational approximation
+# of degree 4 / 5 in x^2 on |x| <= tan(pi / 8), relative error below 2e-16
+_AP = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+       -1.228866684490136173410e2, -6.485021904942025371773e1)
+_AQ = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+       4.853903996359136964868e2, 1.945506571482613964425e2)
+_T3P8 = 2.41421356237309504880           # tan(3 pi / 8)
+_MOREBITS = 6.123233995736765886130e-17  # pi / 2 - its nearest double
+
+
+@numba.njit(**JIT)
+def _atan_pos(x):
+    """``atan(x)`` for ``x >= 0`` (within 2 ulp of the C library's)."""
+    if x > _T3P8:
+        y, x, extra = math.pi / 2, -1.0 / x, _MOREBITS
+    elif x > 0.66:
+        y, x, extra = math.pi / 4, (x - 1.0) / (x + 1.0), 0.5 * _MOREBITS
+    else:
+        y, extra = 0.0, 0.0
+    z = x * x
+    p = (((_AP[0] * z + _AP[1]) * z + _AP[2]) * z + _AP[3]) * z + _AP[4]
+    q = ((((z + _AQ[0]) * z + _AQ[1]) * z + _AQ[2]) * z + _AQ[3]) * z + _AQ[4]
+    return y + (x * (z * p / q) + x + extra)
+
+
 @numba.njit(**JIT)
 def _angle(sin_p, cos_p):
-    """``atan2(sin_p, cos_p)``, by the arcsine series where it is below ``NARROW_INTERVAL``."""
-    if cos_p > 0.0 and sin_p < NARROW_SIN:
-        s2 = sin_p * sin_p
-        return sin_p * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))))
-    return math.atan2(sin_p, cos_p)
+    """The angle of ``(cos_p, sin_p)`` in ``[0, pi]`` (``sin_p >= 0``): by the arcsine
+    series below ``NARROW_INTERVAL``, else an atan (faster than the C library's
+    ``atan2``, within a few ulp of it)."""
+    if cos_p > 0.0:
+        if sin_p < NARROW_SIN:
+            s2 = sin_p * sin_p
+            return sin_p * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))))
+        return _atan_pos(sin_p / cos_p)
+    if cos_p < 0.0:
+        return math.pi - _atan_pos(sin_p / -cos_p)
+    return math.pi / 2 if sin_p > 0.0 else 0.0
 
 
 @numba.njit(**JIT)
