@@ -30,6 +30,10 @@ import math
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 __all__ = ["Falloff", "FALLOFF_NAMES", "make_falloff", "falloff_eval"]
 
@@ -37,6 +41,20 @@ RATIONAL, LINEAR, SMOOTHSTEP, EXPONENTIAL, CONSTANT, TABLE = range(6)
 _CODES = {"rational": RATIONAL, "linear": LINEAR, "smoothstep": SMOOTHSTEP,
           "exponential": EXPONENTIAL, "constant": CONSTANT}
 FALLOFF_NAMES = tuple(_CODES)
+@intrinsic
+def _exp(typingctx, x):
+    """``exp(x)`` through the C library's ``exp`` rather than LLVM's ``llvm.exp``
+    intrinsic, which LLVM may hoist out of a branch and evaluate for every falloff
+    (measured: 3-4% of a frame with the rational falloff)."""
+    sig = types.float64(types.float64)
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.DoubleType(), [ir.DoubleType()])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "exp")
+        return builder.call(fn, args)
+    return sig, codegen
+
+
 _TABLE_SIZE = 4097
 _EMPTY_TABLE = np.zeros(1)
 
@@ -64,7 +82,7 @@ def falloff_named(code, radius, d):
             return 0.0
         return 1.0 - x * x * (3.0 - 2.0 * x)
     if code == EXPONENTIAL:
-        return math.exp(-d / radius)
+        return _exp(-d / radius)
     return 1.0 if d < radius else 0.0           # CONSTANT
 
 

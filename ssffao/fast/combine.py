@@ -62,67 +62,125 @@ def near_end_int(s_p, sigma, near_radius, b0):
     return b0 * int(math.floor((s_p - near_radius) / b0))
 
 
-@numba.njit(**INLINE)
-def march_receiver(mc, cam, fo, sh, row, col, fr, rho0, kappa, dirc, px, pyr, line0, c_i,
-                   slope, q_first, q_step, s_lo, s_hi, counters):
-    """One receiver-direction (frame ``fr``, in-plane ray ``(rho0, kappa)``): near field,
-    then far field. Returns ``(I, I_far)``; ``counters`` (int64 array, ``_STATS`` order)
-    accumulates what was done."""
-    u0, v0 = col + 0.5, row + 0.5
-    persp = cam.persp
-    hc, hs = start_horizon(fr[6], fr[7])
-    sigma = dirc.sigma
-    from_receiver = mc.method == M_DENSE or not mc.far_only
-    if from_receiver:
-        qa, qb, kind = fr[0], fr[1], PREV_POINT
-    else:
-        qa, qb, kind = 0.0, 0.0, PREV_NONE
-    s_p = u0 * dirc.ca_k + v0 * dirc.sa_k
-    x0 = near_end_int(s_p, sigma, mc.near_radius, mc.b0)
-    t_reach = reach_own(fr, rho0, kappa, dirc.tlen, persp, mc.reach)
-    near = 0.0
-    reached = False
-    if from_receiver:
-        limit = math.inf if mc.method == M_DENSE else abs(x0 - s_p)
-        hc, hs, qa, qb, kind, near, nn, r1, w1, reached = near_march(
-            fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit, t_reach,
-            mc.endpoint, fo, mc.levels)
-        counters[0] += nn
-        counters[2] += r1
-        counters[4] += w1
-    far = 0.0
-    stop = 0
-    if reached:
-        stop = 1
-    elif mc.method == M_SSFFAO:
-        line = int(math.floor(-u0 * dirc.sa_k + v0 * dirc.ca_k)) - line0
-        r_win = math.inf
-        if mc.reach < math.inf:
-            r_end = (s_hi - s_p) if sigma > 0 else (s_p - s_lo)
-            hmax = _hmax(r_end, mc)
-            kmin, kmax = kappa_range(q_first, q_step, line - hmax, line + hmax, px.n_lines)
-            r_win = reach_window(fr, rho0, kappa, dirc.tlen, persp, mc.reach, c_i, slope,
-                                 mc.hw_scale, mc.b0, kmin, kmax)
-        hc, hs, qa, qb, kind, far, nf, r2, w2, stop = far_march(
-            fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_p, line, x0,
-            r_win)
-        counters[1] += nf
-        counters[3] += r2
-        counters[5] += w2
-    elif mc.method == M_MIPMAP or mc.method == M_SPARSE:
-        hc, hs, qa, qb, kind, far, nf, r2, w2, stop = point_far_march(
-            fr, hc, hs, qa, qb, kind, sh, pyr, mc.method == M_MIPMAP, dirc, mc, fo, rho0,
-            kappa, u0, v0, s_p, x0, t_reach)
-        counters[1] += nf
-        counters[3] += r2
-        counters[5] += w2
-    counters[6] += stop
-    return near + far, far
+# the state of one receiver-direction between the phases of a block (a record per receiver)
+STATE = np.dtype([
+    ("pa", np.float64), ("pb", np.float64),     # P in its slice plane
+    ("va", np.float64), ("vb", np.float64),     # V: to the camera
+    ("ta", np.float64), ("tb", np.float64),     # t: along the half-direction
+    ("c", np.float64), ("s", np.float64),       # n . V, n . t
+    ("rho0", np.float64), ("kappa", np.float64),  # the receiver's in-plane ray
+    ("hc", np.float64), ("hs", np.float64),     # the horizon (unit vector in the (V, t) frame)
+    ("qa", np.float64), ("qb", np.float64),     # the previous sample
+    ("kind", np.int64),                         # PREV_NONE, PREV_POINT or PREV_SKIRT
+    ("s_p", np.float64),                        # along-coordinate of P in the sweep grid
+    ("line", np.int64),                         # P's sweep line
+    ("t_reach", np.float64),                    # the reach skip's distance on P's own line
+    ("near", np.float64), ("far", np.float64),  # the integral's near and far parts
+    ("done", np.bool_),                         # the reach skip ended the march
+])
 
 
 @numba.njit(**JIT)
-def _hmax(r_end, mc):
-    return half_width(r_end + mc.b0, mc.hw_scale) + 1
+def _frame(st, fr, rho0, kappa):
+    st.pa, st.pb, st.va, st.vb, st.ta, st.tb, st.c, st.s = fr
+    st.rho0, st.kappa = rho0, kappa
+
+
+@numba.njit(**JIT)
+def _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, line0):
+    """Phase 1: the slice frame and the march's start of every receiver of the block.
+    The opposite half-direction (``sense`` 1) mirrors sense 0's frames in place: ``T^``
+    flips, so ``a``, ``rho`` and the ``t``-components change sign (exactly what
+    :func:`receiver_frame` would compute)."""
+    from_receiver = mc.method == M_DENSE or not mc.far_only
+    for j in range(st.shape[0]):
+        i = order[lo + j]
+        u0, v0 = cols[i] + 0.5, rows[i] + 0.5
+        e = st[j]
+        if sense == 0:
+            rho0, kappa, fr = receiver_frame(cam, dirc.thx, dirc.thy, u0, v0, ds[i],
+                                             nrm[i, 0], nrm[i, 1], nrm[i, 2])
+            _frame(e, fr, rho0, kappa)
+        else:
+            e.pa, e.va, e.tb, e.s, e.rho0 = -e.pa, -e.va, -e.tb, -e.s, -e.rho0
+        fr = (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s)
+        e.hc, e.hs = start_horizon(e.c, e.s)
+        if from_receiver:
+            e.qa, e.qb, e.kind = e.pa, e.pb, PREV_POINT
+        else:
+            e.qa, e.qb, e.kind = 0.0, 0.0, PREV_NONE
+        e.s_p = u0 * dirc.ca_k + v0 * dirc.sa_k
+        e.line = int(math.floor(-u0 * dirc.sa_k + v0 * dirc.ca_k)) - line0
+        e.t_reach = reach_own(fr, e.rho0, e.kappa, dirc.tlen, cam.persp, mc.reach)
+        e.near = 0.0
+        e.far = 0.0
+        e.done = False
+
+
+@numba.njit(**JIT)
+def _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters):
+    """Phase 2: the near field (or, for the dense method, the whole march)."""
+    for j in range(st.shape[0]):
+        i = order[lo + j]
+        e = st[j]
+        x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
+        limit = math.inf if mc.method == M_DENSE else abs(x0 - e.s_p)
+        hc, hs, qa, qb, kind, d_int, n, raises, wide, reached = near_march(
+            (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s), e.hc, e.hs, e.qa, e.qb, e.kind,
+            sh, rows[i], cols[i], dirc, e.rho0, e.kappa, limit, e.t_reach, mc.endpoint, fo,
+            mc.levels)
+        e.hc, e.hs, e.qa, e.qb, e.kind, e.near, e.done = hc, hs, qa, qb, kind, d_int, reached
+        counters[0] += n
+        counters[2] += raises
+        counters[4] += wide
+        counters[6] += reached
+
+
+@numba.njit(**JIT)
+def _far(mc, fo, px, dirc, persp, st, c_i, slope, q_first, q_step, s_lo, s_hi, counters):
+    """Phase 3 (ours): the far field from the near field's state."""
+    for j in range(st.shape[0]):
+        e = st[j]
+        if e.done:
+            continue
+        fr = (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s)
+        r_win = math.inf
+        if mc.reach < math.inf:
+            r_end = (s_hi - e.s_p) if dirc.sigma > 0 else (e.s_p - s_lo)
+            hmax = half_width(r_end + mc.b0, mc.hw_scale) + 1
+            kmin, kmax = kappa_range(q_first, q_step, e.line - hmax, e.line + hmax,
+                                     px.n_lines)
+            r_win = reach_window(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, c_i, slope,
+                                 mc.hw_scale, mc.b0, kmin, kmax)
+        x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
+        hc, hs, qa, qb, kind, d_int, n, raises, wide, stop = far_march(
+            fr, e.hc, e.hs, e.qa, e.qb, e.kind, px, dirc, mc, fo, persp, e.rho0, e.kappa,
+            e.s_p, e.line, x0, r_win)
+        e.far = d_int
+        counters[1] += n
+        counters[3] += raises
+        counters[5] += wide
+        counters[6] += stop
+
+
+@numba.njit(**JIT)
+def _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters):
+    """Phase 3 (mipmap, sparse): the far field of point samples on P's own line."""
+    for j in range(st.shape[0]):
+        e = st[j]
+        if e.done:
+            continue
+        i = order[lo + j]
+        x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
+        hc, hs, qa, qb, kind, d_int, n, raises, wide, stop = point_far_march(
+            (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s), e.hc, e.hs, e.qa, e.qb, e.kind,
+            sh, pyr, mc.method == M_MIPMAP, dirc, mc, fo, e.rho0, e.kappa, cols[i] + 0.5,
+            rows[i] + 0.5, e.s_p, x0, e.t_reach)
+        e.far = d_int
+        counters[1] += n
+        counters[3] += raises
+        counters[5] += wide
+        counters[6] += stop
 
 
 @numba.njit(**PARALLEL)
@@ -131,32 +189,38 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
                         out_total, out_far, stats):
     """Every receiver, both half-directions of one orientation: adds ``W (I_k + I_{k+K})``
     to ``out_total`` and the far fields' part to ``out_far`` (both ``(n,)`` float64);
-    ``stats[block]`` counts the work. ``order``: receivers in sweep-line order."""
+    ``stats[block]`` counts the work. ``order``: receivers in sweep-line order.
+
+    One ``prange`` iteration is a block of receivers (neighbours on the sweep lines); per
+    half-direction the block goes through the phases -- frames, near field, far field --
+    with its state in a small record array, as a GPU would keep it in registers."""
     n = order.shape[0]
     nblk = (n + _BLOCK - 1) // _BLOCK
+    near_field = mc.method == M_DENSE or not mc.far_only
     for blk in numba.prange(nblk):
+        lo = blk * _BLOCK
+        hi = min(n, lo + _BLOCK)
+        st = np.empty(hi - lo, STATE)
         counters = np.zeros(stats.shape[1], np.int64)
-        for o in range(blk * _BLOCK, min(n, (blk + 1) * _BLOCK)):
-            i = order[o]
-            row, col = rows[i], cols[i]
-            rho0, kappa, fr = receiver_frame(cam, dir_pos.thx, dir_pos.thy, col + 0.5,
-                                             row + 0.5, ds[i], nrm[i, 0], nrm[i, 1], nrm[i, 2])
-            total = 0.0
-            far = 0.0
-            for sense in range(2):
-                if sense == 1:
-                    # the opposite half-direction: T^ flips, so a, rho and the t-components
-                    # of the frame change sign (exactly: what receiver_frame would compute)
-                    pa, pb, va, vb, ta, tb, c, s = fr
-                    fr = (-pa, pb, -va, vb, ta, -tb, c, -s)
-                    rho0 = -rho0
-                t, f = march_receiver(mc, cam, fo, sh, row, col, fr, rho0, kappa,
-                                      dir_pos if sense == 0 else dir_neg, px, pyr, line0, c_i,
-                                      slope, q_first, q_step, s_lo, s_hi, counters)
-                total += t
-                far += f
-            out_total[i] += weights[i] * total
-            out_far[i] += weights[i] * far
+        total = np.zeros(hi - lo)
+        far = np.zeros(hi - lo)
+        for sense in range(2):
+            dirc = dir_pos if sense == 0 else dir_neg
+            _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, line0)
+            if near_field:
+                _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters)
+            if mc.method == M_SSFFAO:
+                _far(mc, fo, px, dirc, cam.persp, st, c_i, slope, q_first, q_step, s_lo, s_hi,
+                     counters)
+            elif mc.method == M_MIPMAP or mc.method == M_SPARSE:
+                _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters)
+            for j in range(hi - lo):
+                total[j] += st[j].near + st[j].far
+                far[j] += st[j].far
+        for j in range(hi - lo):
+            i = order[lo + j]
+            out_total[i] += weights[i] * total[j]
+            out_far[i] += weights[i] * far[j]
         for c in range(stats.shape[1]):
             stats[blk, c] += counters[c]
 

@@ -126,7 +126,7 @@ def _atan_pos(x):
     return y + (x * (z * p / q) + x + extra)
 
 
-@numba.njit(**JIT)
+@numba.njit(**INLINE)
 def _angle(sin_p, cos_p):
     """The angle of ``(cos_p, sin_p)`` in ``[0, pi]`` (``sin_p >= 0``): by the arcsine
     series below ``NARROW_INTERVAL``, else an atan (faster than the C library's
@@ -178,8 +178,20 @@ def _falloff_at(fo, inv_r, num, den, nn):
 
 
 @numba.njit(**INLINE)
-def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, xc, xs, ec, es, segment, len1, fo, inv_r,
-           levels):
+def _sincos_small(x):
+    """``(cos x, sin x)`` for ``0 <= x <= pi / 4`` by their Taylor series to ``x^16`` and
+    ``x^17`` (truncation below 1e-19)."""
+    z = x * x
+    sn = x * (1.0 - z / 6.0 * (1.0 - z / 20.0 * (1.0 - z / 42.0 * (1.0 - z / 72.0 * (
+        1.0 - z / 110.0 * (1.0 - z / 156.0 * (1.0 - z / 210.0 * (1.0 - z / 272.0))))))))
+    cs = 1.0 - z / 2.0 * (1.0 - z / 12.0 * (1.0 - z / 30.0 * (1.0 - z / 56.0 * (
+        1.0 - z / 90.0 * (1.0 - z / 132.0 * (1.0 - z / 182.0 * (1.0 - z / 240.0)))))))
+    return cs, sn
+
+
+@numba.njit(**INLINE)
+def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, len1, fo,
+           inv_r, levels):
     """Composite midpoint rule for ``F(D) g`` over the directions from ``u_a`` to ``u_b``
     (unit vectors in the ``(V, t)`` frame, ``(cos, sin)`` of the angle between them
     ``cos_p, sin_p``), ``g = (n . w)(w . t)``.
@@ -190,10 +202,11 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, xc, xs, ec, es, segment, len1
     ``x + mu e, mu >= 0`` (a ray that misses it reaches nothing: F = 0).
 
     The piece of angle ``w`` is cut into ``n = 2**levels`` equal cells (one where it is
-    narrower than ``NARROW_INTERVAL``); node ``i`` is ``u_a`` rotated by ``(i + 1/2) w / n``,
-    the rotations found from ``(cos w, sin w)`` by halving (no trigonometry). A single node
-    is the bisector ``m = u_a + u_b`` left unnormalised: ``D`` and ``F`` scale with
-    ``|m|^2 = nn``, ``g`` by ``nn``. Returns ``(sum_i g_i F_i, sum_i g_i, n, nn)``."""
+    narrower than ``NARROW_INTERVAL``); node ``i`` is ``u_a`` rotated by ``(i + 1/2) w / n``
+    (the rotation by half a cell from the series of :func:`_sincos_small`, the next ones
+    by a cell each). A single node is the bisector ``m = u_a + u_b`` left unnormalised:
+    ``D`` and ``F`` scale with ``|m|^2 = nn``, ``g`` by ``nn``. Returns
+    ``(sum_i g_i F_i, sum_i g_i, n, nn)``."""
     if not (sin_p > 0.0):
         return 0.0, 0.0, 1, 1.0
     d_num = xc * es - xs * ec              # x cross e
@@ -204,10 +217,8 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, xc, xs, ec, es, segment, len1
         nn = oc * oc + os_ * os_
         rc = rs = 0.0
     else:
-        rc, rs = cos_p, sin_p
-        for _ in range(levels):
-            rc, rs = _half(rc, rs)         # one cell: w / n
-        hc, hs = _half(rc, rs)             # half a cell
+        hc, hs = _sincos_small(w / (2 << levels))     # half a cell
+        rc, rs = hc * hc - hs * hs, 2.0 * hc * hs      # one cell
         oc = uac * hc - uas * hs           # the first node: u_a rotated by w / (2 n)
         os_ = uas * hc + uac * hs
         nn = 1.0
@@ -293,7 +304,8 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
                     d_num == 0.0 or (d_num > 0.0) == (cr > 0.0)):
                 f = _falloff_at(fo, inv_r, d_num, cr, nn)
         return measure * f, usc, uss, False
-    num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, xc, xs, ec, es, segment,
+    num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, delta, xc, xs, ec, es,
+                              segment,
                               ln, fo, inv_r, levels)
     if den > 0.0:
         return measure * (num / den), usc, uss, k1 > 1
@@ -333,7 +345,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             da, db = sa, sb                        # a direction: its length cancels
         else:
             da, db = 0.0, 1.0
-        num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, wv, wt,
+        num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, delta, wv, wt,
                                   da * va + db * vb, da * ta + db * tb, False, 0.0, fo, inv_r,
                                   levels)
         wide = k1 > 1
@@ -362,7 +374,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                 m_c, m_s = xc * lq, xs * lq
                 split = True
         if not split:
-            num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, xc, xs, wv - xc,
+            num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, delta, xc, xs, wv - xc,
                                       wt - xs, True, ln, fo, inv_r, levels)
             wide = k1 > 1
         else:
@@ -370,27 +382,27 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             sin1, cos1 = usc * m_s - uss * m_c, usc * m_c + uss * m_s
             sin2, cos2 = m_c * hs - m_s * hc, m_c * hc + m_s * hs
             # the two pieces' sums (per node weights g, scaled by nn for a single node)
-            n1 = d1 = n2 = d2 = w1 = 0.0
+            n1 = d1 = n2 = d2 = 0.0
             f1 = f2 = 1.0
+            w1 = _angle(sin1, cos1)
             wide = False
             for piece in range(2):
                 # one call site: the quadrature is inlined once
                 if piece == 0:
-                    u0c, u0s, u1c, u1s, sp, cp = usc, uss, m_c, m_s, sin1, cos1
+                    u0c, u0s, u1c, u1s, sp, cp, wp = usc, uss, m_c, m_s, sin1, cos1, w1
                     xc_, xs_, ec_, es_, seg = xc, xs, wv - xc, wt - xs, True
                 else:
-                    u0c, u0s, u1c, u1s, sp, cp = m_c, m_s, hc, hs, sin2, cos2
+                    u0c, u0s, u1c, u1s, sp, cp, wp = m_c, m_s, hc, hs, sin2, cos2, delta - w1
                     xc_, xs_, ec_, es_, seg = xc, xs, e2c, e2s, False
-                nk, dk, kk, nnk = _piece(c, s, u0c, u0s, u1c, u1s, sp, cp, xc_, xs_, ec_, es_,
-                                         seg, ln, fo, inv_r, levels)
+                nk, dk, kk, nnk = _piece(c, s, u0c, u0s, u1c, u1s, sp, cp, wp, xc_, xs_, ec_,
+                                         es_, seg, ln, fo, inv_r, levels)
                 wide = wide or kk > 1
                 if piece == 0:
                     n1, d1 = nk, dk
-                    w1 = _angle(sin1, cos1)
-                    f1 = w1 / (kk * nnk)
+                    f1 = wp / (kk * nnk)
                 else:
                     n2, d2 = nk, dk
-                    f2 = (delta - w1) / (kk * nnk)
+                    f2 = wp / (kk * nnk)
             if d1 > 0.0 and d2 > 0.0:
                 # both pieces count: each weighted by its angular width per node
                 num, den = n1 * f1 + n2 * f2, d1 * f1 + d2 * f2
