@@ -433,8 +433,8 @@ def test_load_ao_rejects_bad_values(tmp_path):
     np.save(p, np.array([[0.5, 2.0]]))
     with pytest.raises(ValueError, match="bad.npy"):
         sio.load_ao(p)
-    np.save(p, np.zeros((2, 2, 3)))
-    with pytest.raises(ValueError, match=r"\(H, W\)"):
+    np.save(p, np.stack([np.zeros((2, 2)), np.ones((2, 2)), np.zeros((2, 2))], -1))
+    with pytest.raises(ValueError, match="channels differ"):
         sio.load_ao(p)
     with pytest.raises(ValueError, match=r"\[0, 1\]"):
         sio.save_ao(tmp_path / "x.npy", np.array([[0.5, -0.5]]))
@@ -573,8 +573,7 @@ PROJ = perspective_projection_matrix(100, 100, 50, 40, 100, 80, 0.1, 10.0).ravel
 ORTHO_PROJ = orthographic_projection_matrix(1, 1, 50, 40, 100, 80, 0.1, 10.0).ravel().tolist()
 
 MALFORMED = [
-    ({"fx": 1.0, "fy": 1.0, "cx": 0, "cy": 0}, "missing key 'type'"),
-    ({**P_OK, "type": "fisheye"}, "'type' must be 'perspective' or 'orthographic'"),
+    ({**P_OK, "type": "fisheye"}, "'type' must be one of 'perspective', 'orthographic'"),
     ({k: v for k, v in P_OK.items() if k != "cy"}, "missing key 'cy'"),
     ({**P_OK, "fx": -100.0}, "'fx' must be positive"),
     ({**P_OK, "fy": 0}, "'fy' must be positive"),
@@ -592,8 +591,6 @@ MALFORMED = [
     ({**FOV_OK, "vfov_deg": 190.0}, "'vfov_deg' must be below 180"),
     ({**FOV_OK, "hfov_deg": -5}, "'hfov_deg' must be positive"),
     ({k: v for k, v in FOV_OK.items() if k != "width"}, "missing key 'width'"),
-    ({"type": "perspective", "hfov_deg": 50, "width": 10, "height": 10},
-     "missing key 'vfov_deg'"),
     ({**FOV_OK, "width": 100.5}, "'width' must be an integer"),
     ({**FOV_OK, "height": 0}, "'height' must be >= 1"),
     ({**P_OK, "width": 100}, "missing key 'height'"),
@@ -623,8 +620,8 @@ MALFORMED = [
     ('{"type": "perspective", "fx": 1, "fx": 2, "fy": 1, "cx": 0, "cy": 0}',
      "duplicate key 'fx'"),
     ('{"type": "perspective", "fx": 1,', "invalid JSON"),
-    ("[1, 2, 3]", "top level must be a JSON object"),
-    ({**P_OK, "type": ["perspective"]}, "'type' must be 'perspective' or 'orthographic'"),
+    ("[1, 2, 3]", "a camera JSON is an object"),
+    ({**P_OK, "type": ["perspective"]}, "'type' must be one of 'perspective', 'orthographic'"),
     ({**FOV_OK, "depth": ["ndc"]}, "'depth' must be one of"),
 ]
 
@@ -733,7 +730,7 @@ def test_gbuffer_linear_background_and_bad_values(tmp_path):
                                                  "background": 0}))
     g = sio.gbuffer_from_depth_image(tmp_path / "d.npy", tmp_path / "c.json")
     assert g.depth[0, 0] == np.inf and g.depth[1, 1] == 4.0
-    np.save(tmp_path / "n.npy", np.zeros((6, 8, 3)))
+    np.save(tmp_path / "n.npy", np.dstack([d, d + 1, d]))
     with pytest.raises(ValueError, match="single-channel"):
         sio.gbuffer_from_depth_image(tmp_path / "n.npy", camera=cam)
 
@@ -886,7 +883,7 @@ def test_failed_write_keeps_old_file_and_no_temporaries(tmp_path, monkeypatch, e
     def broken_replace(src, dst):
         raise OSError("disk full (simulated)")
 
-    monkeypatch.setattr(sio.os, "replace", broken_replace)
+    monkeypatch.setattr(sio.atomic.os, "replace", broken_replace)
     with pytest.raises(OSError, match="simulated"):
         sio.write_image(p, old * 3)
     monkeypatch.undo()

@@ -1,0 +1,118 @@
+"""AO results: visibility ``1 - A`` in ``[0, 1]`` of the inner image.
+
+:func:`save_ao` writes float32 ``.npy`` / ``.npz`` (key ``"ao"``) / ``.pfm`` / ``.exr``
+(``half=True`` for float16) or a PNG (8-bit, ``bits=16`` for 16). :func:`load_ao` reads
+those and what other renderers write: any grey PNG, an RGB(A) PNG or a colour EXR (one
+channel taken: ``channel=``, or any one when they are all equal).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from ._common import IMAGE_EXTENSIONS, ext, unsupported
+from .images import read_image, read_npz, write_image
+from .png import check_ao, read_png, write_ao_png
+
+__all__ = ["AO_EXTENSIONS", "save_ao", "load_ao"]
+
+AO_EXTENSIONS = IMAGE_EXTENSIONS
+_RGBA = "RGBA"
+
+
+def save_ao(path, ao, **opts) -> None:
+    """Save an AO result (visibility in ``[0, 1]``) atomically.
+
+    ``.npy`` / ``.npz`` (key ``"ao"``) / ``.pfm`` / ``.exr`` store float32 (``.exr``
+    accepts ``half=True``); ``.png`` is an 8-bit picture (``bits=16`` for more).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    ao : array_like of shape (H, W)
+    **opts
+        Format options (``bits`` for ``.png``; ``half``, ``compression``, ``metadata``
+        for ``.exr``; ``compressed`` for ``.npz``).
+    """
+    e = ext(path)
+    if e not in AO_EXTENSIONS:
+        raise unsupported(path, AO_EXTENSIONS)
+    a = check_ao(ao, f"cannot save AO {os.fspath(path)}")
+    if e == ".png":
+        write_ao_png(path, a, **opts)
+        return
+    a = np.clip(a, 0, 1).astype(np.float32)
+    if e == ".npz":
+        opts.setdefault("key", "ao")
+    write_image(path, a, **opts)
+
+
+def _one_channel(stack, names, channel, where):
+    """One channel of ``stack`` (..., C) named ``names``; any of them if all are equal."""
+    if channel is not None:
+        if isinstance(channel, str) and channel.upper() in names:
+            return stack[..., names.index(channel.upper())]
+        raise ValueError(f"{where}: no channel {channel!r} (channels: {', '.join(names)})")
+    colour = stack[..., :3] if stack.shape[-1] >= 3 else stack[..., :1]
+    if np.all(colour == colour[..., :1]):
+        return colour[..., 0]
+    raise ValueError(f"{where}: its colour channels differ; pass channel= (--channel "
+                     f"{'|'.join(names)}) to say which one holds the AO")
+
+
+def load_ao(path, *, channel: str | None = None) -> np.ndarray:
+    """Load an AO image (visibility, 1 = unoccluded).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.npy``, ``.npz`` (key ``"ao"``, else the only array), ``.pfm``, ``.exr`` or
+        ``.png``. PNG codes are divided by ``2^bits - 1``.
+    channel : str, optional
+        For colour images (RGB(A) PNG, EXR, 3-channel PFM): the channel holding the AO
+        (``"R"``, ``"G"``, ``"B"``, ``"A"``, or an EXR channel name). By default a colour
+        image must have equal colour channels, and one of them is taken.
+
+    Returns
+    -------
+    ndarray of float32, shape (H, W), values in [0, 1]
+    """
+    e = ext(path)
+    spath = os.fspath(path)
+    where = f"invalid AO file {spath}"
+    if e == ".png":
+        codes, text, bits, colour = read_png(path, what="AO PNG")
+        if text.get("ssffao:kind", "ao") != "ao":
+            raise ValueError(f"{where}: it holds {text['ssffao:kind']!r}, not AO")
+        if codes.ndim == 3:
+            names = list({"RGB": "RGB", "RGBA": "RGBA", "grey + alpha": "YA"}[colour])
+            codes = _one_channel(codes, names, channel, where)
+        a = codes.astype(np.float64) / ((1 << bits) - 1)
+    elif e == ".exr":
+        from .exr import read_exr_channels
+        chans = read_exr_channels(path)
+        if channel is not None and channel in chans:
+            a = chans[channel]
+        elif channel is None and "Y" in chans:
+            a = chans["Y"]
+        elif len(chans) == 1 and channel is None:
+            a = next(iter(chans.values()))
+        elif set("RGB") <= set(chans):
+            names = [c for c in _RGBA if c in chans]
+            a = _one_channel(np.stack([chans[c] for c in names], -1), names, channel, where)
+        else:
+            raise ValueError(f"{where}: pass channel= (--channel NAME) to say which channel "
+                             f"holds the AO (channels: {', '.join(sorted(chans))})")
+        a = a.astype(np.float64)
+    elif e == ".npz":
+        a = read_npz(path, None, prefer=("ao",))
+    elif e in AO_EXTENSIONS:
+        a = read_image(path)
+    else:
+        raise unsupported(path, AO_EXTENSIONS)
+    if a.ndim == 3:
+        a = _one_channel(a, list("RGB"), channel, where)
+    a = check_ao(a, where)
+    return np.clip(a, 0, 1).astype(np.float32)
