@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import validation as V
+
 __all__ = [
     "Camera",
     "PerspectiveCamera",
@@ -42,26 +44,12 @@ __all__ = [
 ]
 
 
-def _finite_positive(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"camera parameter {name} must be a real number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"camera parameter {name} must be finite, got {value}")
-    if value <= 0:
-        raise ValueError(f"camera parameter {name} must be positive, got {value}")
-    return value
+def _finite_positive(name: str, value) -> float:
+    return V.positive(value, f"camera parameter {name}")
 
 
-def _finite(name: str, value: float) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"camera parameter {name} must be a real number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"camera parameter {name} must be finite, got {value}")
-    return value
+def _finite(name: str, value) -> float:
+    return V.real(value, f"camera parameter {name}")
 
 
 @dataclass(frozen=True)
@@ -152,17 +140,13 @@ class PerspectiveCamera(Camera):
         """Camera whose *inner* ``width x height`` image spans a vertical field of view of
         ``vfov_deg`` degrees (square pixels unless ``hfov_deg`` is given); the buffer adds
         ``gx`` columns and ``gy`` rows of guard band on each side."""
-        vfov = _finite_positive("vfov_deg", vfov_deg)
-        if vfov >= 180:
-            raise ValueError(f"vfov_deg must be below 180 degrees, got {vfov}")
+        vfov = V.positive(vfov_deg, "vfov_deg", hi=180.0, hi_open=True)
         width, height = _size("width", width), _size("height", height)
         fy = (height / 2) / math.tan(math.radians(vfov) / 2)
         if hfov_deg is None:
             fx = fy
         else:
-            hfov = _finite_positive("hfov_deg", hfov_deg)
-            if hfov >= 180:
-                raise ValueError(f"hfov_deg must be below 180 degrees, got {hfov}")
+            hfov = V.positive(hfov_deg, "hfov_deg", hi=180.0, hi_open=True)
             fx = (width / 2) / math.tan(math.radians(hfov) / 2)
         return cls(fx, fy, width / 2 + gx, height / 2 + gy)
 
@@ -232,12 +216,7 @@ class OrthographicCamera(Camera):
 
 
 def _size(name, value) -> int:
-    if isinstance(value, (bool, np.bool_)) or int(value) != value:
-        raise TypeError(f"{name} must be an integer number of pixels, got {value!r}")
-    value = int(value)
-    if value <= 0:
-        raise ValueError(f"{name} must be positive, got {value}")
-    return value
+    return V.integer(value, name, lo=1)
 
 
 def camera_from_dict(params: dict) -> Camera:

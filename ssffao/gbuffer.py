@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import validation as V
 from .camera import Camera, OrthographicCamera, PerspectiveCamera, camera_from_dict
 
 __all__ = ["GBuffer", "load_gbuffer", "save_gbuffer", "normals_from_depth", "validate_depth"]
@@ -104,18 +105,12 @@ class GBuffer:
             raise TypeError(f"camera must be a PerspectiveCamera or OrthographicCamera, got "
                             f"{type(self.camera).__name__}")
         for name in ("gx", "gy"):
-            g = getattr(self, name)
-            if isinstance(g, (bool, np.bool_)) or int(g) != g:
-                raise TypeError(f"guard band {name} must be an integer, got {g!r}")
-            if int(g) < 0:
-                raise ValueError(f"guard band {name} must be >= 0, got {g}")
-            object.__setattr__(self, name, int(g))
+            object.__setattr__(self, name, V.integer(getattr(self, name), f"guard band {name}",
+                                                     lo=0))
         h, w = d.shape
         if 2 * self.gx >= w or 2 * self.gy >= h:
             raise ValueError(f"guard band (gx={self.gx}, gy={self.gy}) leaves no inner pixels "
                              f"in a {h} x {w} buffer")
-        if not np.isfinite(d[self.gy:h - self.gy, self.gx:w - self.gx]).any():
-            pass  # an all-sky image is valid input; its AO is simply 1 everywhere
         if self.normals is not None:
             n = _validate_normals(self.normals, d.shape)
             object.__setattr__(self, "normals", n)
@@ -125,10 +120,7 @@ class GBuffer:
                 raise ValueError(f"view_matrix must be a finite 4 x 4 matrix, got shape {m.shape}")
             object.__setattr__(self, "view_matrix", m)
         if self.radius is not None:
-            r = float(self.radius)
-            if not (np.isfinite(r) and r > 0):
-                raise ValueError(f"radius must be positive and finite, got {self.radius}")
-            object.__setattr__(self, "radius", r)
+            object.__setattr__(self, "radius", V.positive(self.radius, "radius"))
 
     # -- geometry ---------------------------------------------------------------------
     @property
@@ -194,56 +186,65 @@ class GBuffer:
         return out
 
 
+# the members load_gbuffer reads; others in a file are neither decompressed nor kept
+_NPZ_MEMBERS = ("depth", "normals", "fx", "fy", "sx", "sy", "cx", "cy", "gx", "gy",
+                "view_matrix", "radius")
+
+
 def save_gbuffer(path, gbuffer: GBuffer) -> None:
-    """Write a G-buffer ``.npz`` (SPEC 9) atomically (temporary file, then rename)."""
-    path = os.fspath(path)
-    tmp = f"{path}.tmp-{os.getpid()}.npz"
-    try:
-        np.savez_compressed(tmp, **gbuffer.to_npz_dict())
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    """Write a G-buffer ``.npz`` (SPEC 9) atomically (:mod:`ssffao.io.atomic`)."""
+    from .io.atomic import atomic_target
+    if not isinstance(gbuffer, GBuffer):
+        raise TypeError(f"gbuffer must be a GBuffer, got {type(gbuffer).__name__}")
+    with atomic_target(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, **gbuffer.to_npz_dict())
 
 
 def load_gbuffer(path) -> GBuffer:
-    """Read and validate a G-buffer ``.npz``; errors name the file and the problem."""
+    """Read and validate a G-buffer ``.npz``; errors name the file and the problem.
+
+    Only the members of the format are read (others are not decompressed); each scalar is
+    checked before it is used (``gx = 1.7`` or ``"2"`` is an error, not 1 or 2).
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    ValueError
+        Not a ``.npz`` (zip) file, a member that cannot be read, a missing or invalid
+        member.
+    """
+    from .io.images import npz_member, open_npz
     path = os.fspath(path)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except FileNotFoundError:
-        raise FileNotFoundError(f"G-buffer file not found: {path}") from None
-    except Exception as exc:  # zipfile.BadZipFile, ValueError, OSError, ...
-        raise ValueError(f"cannot read G-buffer {path}: not a valid .npz file ({exc})") from None
+    with open_npz(path, "G-buffer file") as z:
+        data = {k: npz_member(z, k, path) for k in _NPZ_MEMBERS if k in z.files}
     try:
         return gbuffer_from_dict(data)
     except (KeyError, ValueError, TypeError) as exc:
-        raise type(exc)(f"invalid G-buffer {path}: {exc}") from None
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        raise ValueError(f"invalid G-buffer {path}: {msg}") from None
 
 
 def gbuffer_from_dict(data) -> GBuffer:
     """G-buffer from a mapping with the ``.npz`` keys of SPEC 9."""
     if "depth" not in data:
-        raise KeyError("missing array 'depth'")
+        raise ValueError(f"missing array 'depth' (members: {', '.join(sorted(data)) or 'none'})")
     cam_keys = {k: _scalar(data[k], k) for k in ("fx", "fy", "sx", "sy", "cx", "cy") if k in data}
     for k in ("cx", "cy"):
         if k not in cam_keys:
-            raise KeyError(f"missing camera scalar '{k}'")
+            raise ValueError(f"missing camera scalar '{k}'")
     camera = camera_from_dict(cam_keys)
-    gx = int(_scalar(data["gx"], "gx")) if "gx" in data else 0
-    gy = int(_scalar(data["gy"], "gy")) if "gy" in data else 0
+    gx = V.integer(data["gx"], "'gx'", lo=0) if "gx" in data else 0
+    gy = V.integer(data["gy"], "'gy'", lo=0) if "gy" in data else 0
     normals = data["normals"] if "normals" in data else None
     view = np.asarray(data["view_matrix"]) if "view_matrix" in data else None
-    radius = _scalar(data["radius"], "radius") if "radius" in data else None
+    radius = V.positive(data["radius"], "'radius'") if "radius" in data else None
     return GBuffer(np.asarray(data["depth"]), camera, gx, gy, normals, view, radius)
 
 
 def _scalar(value, name):
-    a = np.asarray(value)
-    if a.size != 1:
-        raise ValueError(f"'{name}' must be a scalar, got shape {a.shape}")
-    return a.reshape(()).item()
+    return V.real(value, f"'{name}'")
 
 
 def normals_from_depth(depth, camera: Camera) -> np.ndarray:

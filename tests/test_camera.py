@@ -128,7 +128,9 @@ def test_look_at_is_a_rigid_transform_to_the_convention():
     (dict(fx=float("nan"), fy=1, cx=0, cy=0), "fx must be finite"),
     (dict(fx=-1, fy=1, cx=0, cy=0), "fx must be positive"),
     (dict(fx=1, fy=1, cx=float("inf"), cy=0), "cx must be finite"),
-    (dict(fx="a", fy=1, cx=0, cy=0), "fx must be a real number"),
+    (dict(fx="a", fy=1, cx=0, cy=0), "fx must be a number"),
+    (dict(fx="2", fy=1, cx=0, cy=0), "fx must be a number"),
+    (dict(fx=True, fy=1, cx=0, cy=0), "fx must be a number"),
 ])
 def test_bad_camera_parameters_are_named(kwargs, match):
     with pytest.raises((ValueError, TypeError), match=match):

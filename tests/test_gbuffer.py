@@ -65,10 +65,10 @@ def test_load_errors_name_the_file(tmp_path):
     with pytest.raises(ValueError, match="bad.npz"):
         load_gbuffer(bad)
     np.savez(tmp_path / "nodepth.npz", fx=1.0)
-    with pytest.raises(KeyError, match="depth"):
+    with pytest.raises(ValueError, match="missing array 'depth'"):
         load_gbuffer(tmp_path / "nodepth.npz")
     np.savez(tmp_path / "nocam.npz", depth=np.ones((4, 4)))
-    with pytest.raises(KeyError, match="cx"):
+    with pytest.raises(ValueError, match="missing camera scalar 'cx'"):
         load_gbuffer(tmp_path / "nocam.npz")
 
 
@@ -100,3 +100,70 @@ def test_normals_face_the_camera_and_sky_is_zero(rng):
     assert np.all(np.sum(n * v, axis=-1)[finite] > 0)
     np.testing.assert_array_equal(n[3, 3], 0)
     np.testing.assert_allclose(np.linalg.norm(n[finite], axis=-1), 1)
+
+
+def _npz_with(tmp_path, name="g.npz", **members):
+    base = {"depth": np.ones((4, 6)), "fx": 5.0, "fy": 5.0, "cx": 3.0, "cy": 2.0}
+    base.update(members)
+    base = {k: v for k, v in base.items() if v is not None}
+    np.savez(tmp_path / name, **base)
+    return tmp_path / name
+
+
+@pytest.mark.parametrize("members, message", [
+    (dict(gx=1.7), "'gx' must be an integer, got 1.7"),
+    (dict(gx=np.inf), "'gx' must be an integer, got inf"),
+    (dict(gy=-1), "'gy' must be >= 0"),
+    (dict(gx=np.array("2")), "'gx' must be a number"),
+    (dict(fx=np.array("2")), "'fx' must be a number"),
+    (dict(fx=np.array([1.0, 2.0])), "'fx' must be a single number"),
+    (dict(cx=np.nan), "'cx' must be finite"),
+    (dict(radius=0.0), "'radius' must be positive"),
+    (dict(gx=True), "'gx' must be a number"),
+])
+def test_scalars_are_checked_before_they_are_used(tmp_path, members, message):
+    p = _npz_with(tmp_path, **members)
+    with pytest.raises(ValueError) as exc:
+        load_gbuffer(p)
+    assert message in str(exc.value) and "g.npz" in str(exc.value)
+
+
+def test_integral_float_guard_is_accepted(tmp_path):
+    g = load_gbuffer(_npz_with(tmp_path, gx=1.0, gy=np.int32(1)))
+    assert (g.gx, g.gy) == (1, 1) and isinstance(g.gx, int)
+
+
+def test_a_text_file_named_npz_is_not_a_zip(tmp_path):
+    p = tmp_path / "notes.npz"
+    p.write_text("depth = 1, 2, 3\n")
+    with pytest.raises(ValueError) as exc:
+        load_gbuffer(p)
+    msg = str(exc.value)
+    assert "notes.npz" in msg and "not a valid .npz file" in msg and "pickle" not in msg
+
+
+def test_members_that_are_not_used_are_not_decompressed(tmp_path):
+    import zipfile
+    p = _npz_with(tmp_path)
+    with zipfile.ZipFile(p, "a") as z:  # a member that fails the moment it is decoded
+        z.writestr("extra.npy", b"\x93NUMPY garbage that is not an array header")
+    with np.load(p) as z, pytest.raises(ValueError):
+        z["extra"]
+    g = load_gbuffer(p)
+    assert g.depth.shape == (4, 6)
+
+
+def test_save_is_atomic_and_durable(tmp_path, monkeypatch):
+    import os
+    from ssffao.io import atomic
+    synced = []
+    real = atomic.os.fsync
+    monkeypatch.setattr(atomic.os, "fsync", lambda fd: (synced.append(fd), real(fd)))
+    g = GBuffer(np.ones((4, 4)), PerspectiveCamera(1, 1, 2, 2))
+    save_gbuffer(tmp_path / "g.npz", g)
+    assert synced and sorted(os.listdir(tmp_path)) == ["g.npz"]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert os.stat(tmp_path / "g.npz").st_mode & 0o777 == 0o666 & ~umask
+    with pytest.raises(TypeError, match="GBuffer"):
+        save_gbuffer(tmp_path / "h.npz", {"depth": 1})
