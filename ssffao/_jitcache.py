@@ -1,9 +1,17 @@
 """How Numba runs here: where it caches compiled kernels, and how its threads wait.
 
-Numba's on-disk cache checks only the source file of each compiled function, not the
-files of the functions it calls, so a kernel could run stale inlined code after an
-upgrade. Unless ``NUMBA_CACHE_DIR`` is set by the user, the cache goes to a folder keyed
-by a hash of every source file with compiled code, so any change starts a fresh cache.
+Two caches, kept apart so each can be moved or cleared alone:
+
+``SSFFAO_KERNEL_CACHE``
+    Compiled Numba kernels (default ``$XDG_CACHE_HOME/ssffao/numba``, i.e.
+    ``~/.cache/ssffao/numba``). Numba's on-disk cache checks only the source file of each
+    compiled function, not the files of the functions it calls, so a kernel could run
+    stale inlined code after an upgrade: the kernels go to a subfolder keyed by a hash of
+    every source file with compiled code, and any change starts a fresh cache. A user's
+    own ``NUMBA_CACHE_DIR`` is used as it is.
+``SSFFAO_CACHE``
+    Data: rendered G-buffers and ray-traced references of the evaluation
+    (:mod:`ssffao.evaluation`; default ``~/.cache/ssffao``).
 """
 
 from __future__ import annotations
@@ -16,6 +24,37 @@ _HERE = Path(__file__).resolve().parent
 _SOURCES = ["falloff.py", "geometry.py"] + sorted(f"fast/{p.name}" for p in (_HERE / "fast").glob("*.py"))
 
 
+def cache_root() -> Path:
+    """``$XDG_CACHE_HOME/ssffao`` (``~/.cache/ssffao`` by default)."""
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "ssffao"
+
+
+def kernel_cache_dir() -> Path:
+    """The folder Numba caches this version's compiled kernels in."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return Path(os.environ["NUMBA_CACHE_DIR"])
+    h = hashlib.sha1()
+    for rel in _SOURCES:
+        try:
+            h.update((_HERE / rel).read_bytes())
+        except OSError:
+            pass
+    base = Path(os.environ.get("SSFFAO_KERNEL_CACHE") or cache_root() / "numba")
+    return base / h.hexdigest()[:16]
+
+
+def kernels_cached() -> bool:
+    """Whether the kernel cache of the current sources holds compiled kernels (if not,
+    the first AO of the fast path compiles them: about a minute)."""
+    import numba
+    folder = Path(numba.config.CACHE_DIR or kernel_cache_dir())
+    try:
+        return any(folder.rglob("*.nbc"))
+    except OSError:
+        return False
+
+
 def configure() -> None:
     # OpenMP threads that spin while idle steal the cores from everything else on a small
     # machine (measured: a 32x18 frame took 0.64 s with 2 spinning threads, 0.024 s with
@@ -24,14 +63,7 @@ def configure() -> None:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     import numba
-    h = hashlib.sha1()
-    for rel in _SOURCES:
-        try:
-            h.update((_HERE / rel).read_bytes())
-        except OSError:
-            pass
-    base = Path(os.environ.get("SSFFAO_CACHE") or Path.home() / ".cache" / "ssffao")
-    folder = base / "numba" / h.hexdigest()[:16]
+    folder = kernel_cache_dir()
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:

@@ -3,13 +3,16 @@ G-buffers, and ray-traced references cached on disk.
 
 References are keyed by a hash of everything that determines them (depth, normals,
 camera, guard band, falloff, radius, rays, seed, receiver subset), so a cache entry is
-never stale. The cache folder defaults to ``$SSFFAO_CACHE`` or
-``~/.cache/ssffao``; it is never inside the shared scene folder.
+never stale. The cache folder is ``$SSFFAO_CACHE``, else ``~/.cache/ssffao``
+(``$XDG_CACHE_HOME/ssffao``); it is never inside the shared scene folder. Compiled kernels
+are cached apart from it (``SSFFAO_KERNEL_CACHE``, :mod:`ssffao._jitcache`). Entries are
+written atomically, so two processes filling the cache never see half a file.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from pathlib import Path
@@ -18,6 +21,7 @@ import numpy as np
 
 from .falloff import Falloff, make_falloff
 from .gbuffer import GBuffer, load_gbuffer, save_gbuffer
+from .io.atomic import atomic_write_bytes
 
 __all__ = ["cache_dir", "scene_names", "scene_gbuffer", "gbuffer_key", "cached_reference",
            "reference_noise"]
@@ -28,7 +32,10 @@ SHARED_SCENES = ("sponza", "sibenik", "conference", "cornell-box", "bunny", "dra
 
 
 def cache_dir(path=None) -> Path:
-    p = Path(path or os.environ.get("SSFFAO_CACHE") or Path.home() / ".cache" / "ssffao")
+    """The data cache folder (``path``, else ``$SSFFAO_CACHE``, else
+    ``~/.cache/ssffao``), created if needed."""
+    from ._jitcache import cache_root
+    p = Path(path or os.environ.get("SSFFAO_CACHE") or cache_root())
     p.mkdir(parents=True, exist_ok=True)
     return p
 
@@ -89,12 +96,12 @@ def cached_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 1024, se
     key = f"ref-{gbuffer_key(gbuffer)}-{_falloff_key(falloff)}-r{rays}-s{seed}-{sub}.npy"
     path = cache_dir(cache) / key
     if path.exists():
-        return np.load(path)
+        return np.load(path, allow_pickle=False)
     a = screen_space_reference(gbuffer, falloff, rays=rays, seed=seed, pixels=pixels,
                                processes=processes, progress=progress)
-    tmp = path.with_suffix(f".tmp{os.getpid()}.npy")
-    np.save(tmp, a)
-    os.replace(tmp, path)
+    buf = io.BytesIO()
+    np.save(buf, a, allow_pickle=False)
+    atomic_write_bytes(path, buf.getvalue())
     return a
 
 

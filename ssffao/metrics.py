@@ -2,8 +2,13 @@
 
 ``e_A`` is the mean absolute AO error over the evaluated pixels; ``e_<5%`` (``e_5``) the
 share of pixels whose absolute error is below 0.05. Both are returned as fractions.
-By default the evaluated pixels are the non-sky ones: pass ``mask`` (True = evaluate),
-e.g. ``np.isfinite(depth_inner)``. AO and obscurance give the same errors (``|1-a - (1-b)|``).
+``mask`` (True = evaluate) chooses the pixels; without one every pixel counts, so pass
+the non-sky pixels (``np.isfinite(depth_inner)``, what ``ssffao compare`` does) to keep
+sky, where every method is exact, from diluting the error. AO and obscurance give the
+same errors (``|1-a - (1-b)|``).
+
+The heat map uses matplotlib's diverging ``RdBu`` colour map (red = too dark, blue = too
+bright) and :func:`save_error_heatmap` draws it with its colour bar.
 """
 
 from __future__ import annotations
@@ -11,7 +16,9 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["mean_abs_error", "share_below", "bias", "error_summary", "error_image",
-           "error_heatmap", "save_png"]
+           "error_heatmap", "save_error_heatmap", "save_png"]
+
+HEATMAP_CMAP = "RdBu"
 
 
 def _prepare(ao_true, ao_test, mask):
@@ -76,27 +83,67 @@ def error_image(ao_true, ao_test, *, mask=None, gain: float = 5.0) -> np.ndarray
     return img
 
 
-def error_heatmap(ao_true, ao_test, *, mask=None, limit: float = 0.2) -> np.ndarray:
-    """Signed error as RGB ``(H, W, 3)`` in [0, 1]: red = too dark (over-occluded in
-    visibility terms: ``ao_test < ao_true``), blue = too bright, white = 0, saturating at
-    ``limit``. Masked-out pixels are grey."""
+def _signed_error(ao_true, ao_test, mask):
     a = np.asarray(ao_true, np.float64)
     b = np.asarray(ao_test, np.float64)
-    e = np.clip((b - a) / limit, -1, 1)
-    rgb = np.ones(a.shape + (3,))
-    neg, pos = np.clip(-e, 0, 1), np.clip(e, 0, 1)
-    rgb[..., 1] -= neg + pos
-    rgb[..., 2] -= neg
-    rgb[..., 0] -= pos
-    rgb = np.clip(rgb, 0, 1)
+    if a.shape != b.shape:
+        raise ValueError(f"shapes differ: {a.shape} and {b.shape}")
+    err = np.ma.masked_invalid(b - a)
     if mask is not None:
-        rgb[~np.asarray(mask, bool)] = 0.5
-    return rgb
+        err = np.ma.masked_where(~np.asarray(mask, bool), err)
+    return err
 
 
-def save_png(path, image) -> None:
-    """Write a float image in [0, 1] (``(H, W)`` or ``(H, W, 3)``) as an 8-bit PNG."""
-    import imageio.v3 as iio
+def _heatmap_cmap():
+    import matplotlib
 
-    img = np.nan_to_num(np.asarray(image, np.float64), nan=0.0)
-    iio.imwrite(path, np.round(np.clip(img, 0, 1) * 255).astype(np.uint8))
+    # masked-out pixels: grey
+    return matplotlib.colormaps[HEATMAP_CMAP].with_extremes(bad=(0.5, 0.5, 0.5))
+
+
+def error_heatmap(ao_true, ao_test, *, mask=None, limit: float = 0.2) -> np.ndarray:
+    """Signed error ``ao_test - ao_true`` as RGB ``(H, W, 3)`` in [0, 1] through the
+    ``RdBu`` colour map: red = too dark (over-occluded in visibility terms), blue = too
+    bright, white = 0, saturating at ``limit``. Masked-out pixels are grey."""
+    from matplotlib.colors import Normalize
+
+    err = _signed_error(ao_true, ao_test, mask)
+    rgba = _heatmap_cmap()(Normalize(-limit, limit, clip=True)(err))
+    return rgba[..., :3]
+
+
+def save_error_heatmap(path, ao_true, ao_test, *, mask=None, limit: float = 0.2,
+                       title: str | None = None) -> None:
+    """Write the heat map of :func:`error_heatmap` as a PNG figure with its colour bar
+    (error in visibility, ``-limit .. +limit``)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .io.png import write_png
+
+    err = _signed_error(ao_true, ao_test, mask)
+    h, w = err.shape
+    dpi = 100
+    scale = max(1.0, 480 / w)  # small images are enlarged so the bar stays readable
+    fig = Figure(figsize=(w * scale / dpi + 1.8, max(h * scale / dpi, 2.6) + 0.5), dpi=dpi,
+                 layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    im = ax.imshow(err, cmap=_heatmap_cmap(), vmin=-limit, vmax=limit,
+                   interpolation="nearest")
+    ax.set_axis_off()
+    if title:
+        ax.set_title(title, fontsize=9)
+    bar = fig.colorbar(im, ax=ax, shrink=0.9, extend="both")
+    bar.set_label("AO error (test - reference)\nred: too dark, blue: too bright", fontsize=8)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    write_png(path, np.ascontiguousarray(rgba[..., :3]))
+
+
+def save_png(path, image, *, bits: int = 8) -> None:
+    """Write a float image in [0, 1] (``(H, W)`` or ``(H, W, 3)``) as a PNG, 8-bit or
+    (grey) 16-bit, atomically (:func:`ssffao.io.png.write_picture_png`)."""
+    from .io.png import write_picture_png
+
+    write_picture_png(path, image, bits=bits)

@@ -40,7 +40,7 @@ import warnings
 
 import numpy as np
 
-from ._common import as_image_array, read_bytes
+from ._common import as_image_array, ext, read_bytes
 from .atomic import atomic_write_bytes
 
 __all__ = ["PNG_DEPTH_ENCODINGS", "read_png", "write_png", "write_picture_png",
@@ -138,6 +138,8 @@ def write_png(path, codes, *, text: dict | None = None) -> None:
     from PIL import Image
 
     spath = os.fspath(path)
+    if ext(path) != ".png":
+        raise ValueError(f"cannot write {spath}: a PNG file name ends in .png")
     a = np.asarray(codes)
     ok = (a.ndim == 2 and a.dtype in (np.uint8, np.uint16)) or \
         (a.ndim == 3 and a.shape[2] in (3, 4) and a.dtype == np.uint8)
