@@ -5,7 +5,10 @@ CPU versions (:mod:`ssffao.fast`), ray-traced references, metrics and batch tool
 
 >>> import ssffao                                                  # doctest: +SKIP
 >>> g = ssffao.load_gbuffer("frame.npz")                           # doctest: +SKIP
->>> ao = ssffao.ambient_occlusion(g, radius=3.0)                   # doctest: +SKIP
+>>> ao = ssffao.ambient_occlusion(g)                               # doctest: +SKIP
+>>> ao = ssffao.ambient_occlusion(depth, camera="camera.json")     # doctest: +SKIP
+>>> g = ssffao.render("scene.obj", eye=(5, 2, 5), target=(0, 0, 0), vfov=60,
+...                   size=(320, 180))                             # doctest: +SKIP
 """
 
 __version__ = "0.1.0"
@@ -14,7 +17,8 @@ from . import _jitcache
 
 _jitcache.configure()
 
-from .api import AOResult, ambient_occlusion, compute_ao
+from .api import AOResult, GuardBandWarning, ambient_occlusion, compute_ao, default_radius, \
+    render
 from .camera import (OrthographicCamera, PerspectiveCamera, camera_from_projection,
                      linear_depth_from_ndc, linear_depth_from_ray_length,
                      linear_depth_from_window)
@@ -23,7 +27,8 @@ from .gbuffer import GBuffer, load_gbuffer, normals_from_depth, save_gbuffer
 from .settings import METHODS, Settings
 
 __all__ = [
-    "__version__", "AOResult", "ambient_occlusion", "compute_ao", "OrthographicCamera",
+    "__version__", "AOResult", "ambient_occlusion", "compute_ao", "default_radius", "render",
+    "GuardBandWarning", "OrthographicCamera",
     "PerspectiveCamera", "camera_from_projection", "linear_depth_from_ndc",
     "linear_depth_from_ray_length", "linear_depth_from_window", "FALLOFF_NAMES", "Falloff",
     "make_falloff", "GBuffer", "load_gbuffer", "normals_from_depth", "save_gbuffer", "METHODS",

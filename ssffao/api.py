@@ -1,7 +1,25 @@
-"""The public entry point: AO of a G-buffer by any method, in either implementation."""
+"""The public entry points: AO of a G-buffer or of a depth array by any method, in either
+implementation; a mesh rendered to a G-buffer.
+
+The radius rule
+---------------
+``Settings.radius`` defaults to ``None``: automatic, one rule for the API, ``ssffao ao``
+and ``ssffao bake`` (:func:`default_radius`): the radius stored with the G-buffer
+(``ssffao render`` stores the scene's suggested one), else a quarter of the median finite
+depth of the buffer, else 1 (an all-sky buffer). The radius used is in
+``AOResult.settings.radius``.
+
+The guard band
+--------------
+AO near the border of an image misses the occluders outside it, so the result is too
+bright there. :func:`compute_ao` warns (:class:`GuardBandWarning`) when the guard band is
+below half of :data:`GUARD_FRACTION` of the inner size on either axis;
+``docs/guard_band.md`` has the measurements behind that fraction.
+"""
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -11,9 +29,18 @@ import numpy as np
 from .gbuffer import GBuffer
 from .settings import METHODS, Settings
 
-__all__ = ["AOResult", "ambient_occlusion", "compute_ao", "IMPLS"]
+__all__ = ["AOResult", "ambient_occlusion", "compute_ao", "default_radius", "render",
+           "GuardBandWarning", "GUARD_FRACTION", "IMPLS"]
 
 IMPLS = ("fast", "reference")
+
+# Guard band per side, as a fraction of the inner size, that keeps the border's extra
+# error within the error budget (docs/guard_band.md, benchmarks/guard_band.py).
+GUARD_FRACTION = 0.1
+
+
+class GuardBandWarning(UserWarning):
+    """The depth buffer's guard band is too small for the error budget."""
 
 
 @dataclass
@@ -48,11 +75,37 @@ class AOResult:
     stats: dict = field(default_factory=dict)
 
 
+def default_radius(gbuffer: GBuffer) -> float:
+    """The automatic AO radius of a G-buffer (the module docstring's rule)."""
+    if gbuffer.radius is not None:
+        return float(gbuffer.radius)
+    d = gbuffer.depth[np.isfinite(gbuffer.depth)]
+    if d.size == 0:
+        return 1.0
+    return float(0.25 * np.median(d))
+
+
 def _apply_guard(gbuffer: GBuffer, settings: Settings) -> GBuffer:
     if settings.guard is None or settings.guard == (gbuffer.gx, gbuffer.gy):
         return gbuffer
     gx, gy = settings.guard
-    return GBuffer(gbuffer.depth, gbuffer.camera, gx, gy, gbuffer.normals)
+    return GBuffer(gbuffer.depth, gbuffer.camera, gx, gy, gbuffer.normals,
+                   gbuffer.view_matrix, gbuffer.radius)
+
+
+def guard_band_note(gbuffer: GBuffer) -> str | None:
+    """Why ``gbuffer``'s guard band is too small for the error budget, or None."""
+    h, w = gbuffer.inner_shape
+    need = (round(GUARD_FRACTION * w), round(GUARD_FRACTION * h))
+    if gbuffer.gx >= need[0] / 2 and gbuffer.gy >= need[1] / 2:
+        return None
+    have = ("no guard band" if gbuffer.gx == gbuffer.gy == 0 else
+            f"a guard band of only gx={gbuffer.gx}, gy={gbuffer.gy} pixels")
+    return (f"the depth buffer has {have}: AO near the image border misses the occluders "
+            f"outside it and comes out too bright there. The error budget needs about "
+            f"{100 * GUARD_FRACTION:g}% of the inner size per side (gx={need[0]}, "
+            f"gy={need[1]} for {w}x{h}): render a larger image with the same focal length "
+            "and give its guard band (docs/guard_band.md)")
 
 
 def _with_threads(threads, fn, *args, **kwargs):
@@ -73,18 +126,51 @@ def _with_threads(threads, fn, *args, **kwargs):
         numba.set_num_threads(before)
 
 
-def compute_ao(gbuffer: GBuffer, *, method: str = "ssffao", settings: Settings | None = None,
-               impl: str = "fast", progress=None, threads: int | None = None,
-               **overrides) -> AOResult:
-    """AO of ``gbuffer`` by ``method`` with all outputs (see :class:`AOResult`).
+def as_gbuffer(image, *, camera=None, normals=None, normals_space: str = "view",
+               background="blender") -> GBuffer:
+    """``image`` as a :class:`GBuffer`: a G-buffer as it is, or a depth array with its
+    ``camera`` (see :func:`compute_ao`)."""
+    if isinstance(image, GBuffer):
+        if camera is not None or normals is not None:
+            raise TypeError("camera= and normals= go with a depth array; a GBuffer carries "
+                            "its own")
+        return image
+    if isinstance(image, (str, os.PathLike)):
+        raise TypeError(f"got a file name ({os.fspath(image)!r}): load it first "
+                        "(ssffao.load_gbuffer, or ssffao.io.gbuffer_from_depth_image for a "
+                        "depth image)")
+    if camera is None:
+        raise TypeError(f"a depth array needs camera= (a Camera, a camera JSON object or "
+                        f"the path of a camera JSON file); got {type(image).__name__} without "
+                        "one")
+    from .io.depth import BLENDER_BACKGROUND, gbuffer_from_depth
+    if isinstance(background, str) and background == "blender":
+        background = BLENDER_BACKGROUND
+    return gbuffer_from_depth(image, camera, normals=normals, normals_space=normals_space,
+                              background=background)
+
+
+def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
+               settings: Settings | None = None, impl: str = "fast", progress=None,
+               threads: int | None = None, **overrides) -> AOResult:
+    """AO of a G-buffer or of a depth array, with all outputs (see :class:`AOResult`).
 
     Parameters
     ----------
-    gbuffer : GBuffer
+    image : GBuffer or ndarray of shape (H, W)
+        A G-buffer, or linear depth (``inf`` or ``>= 1e10`` for sky) with its ``camera``.
+    camera : Camera or dict or str, optional
+        For a depth array: a :class:`~ssffao.camera.Camera` of the whole array, a camera
+        JSON object, or the path of a camera JSON file (:mod:`ssffao.io.camera_json`:
+        intrinsics, field of view, lens + sensor, K, projection matrix; its guard band
+        and depth encoding apply).
+    normals : ndarray of shape (H, W, 3), optional
+        For a depth array: view-space normals (default: rebuilt from depth).
     method : {"ssffao", "mipmap", "sparse", "dense"}
     settings : Settings, optional
         Defaults to ``Settings()``; keyword ``overrides`` replace single fields
-        (``compute_ao(g, directions=32, radius=3.0)``).
+        (``compute_ao(g, directions=32, radius=3.0)``, ``guard=(16, 9)``). A radius of
+        None is chosen per buffer (:func:`default_radius`).
     impl : {"fast", "reference"}
         The Numba path or the NumPy reference.
     progress : callable, optional
@@ -92,9 +178,13 @@ def compute_ao(gbuffer: GBuffer, *, method: str = "ssffao", settings: Settings |
     threads : int, optional
         Numba threads for this call (default: Numba's setting, all cores unless
         ``NUMBA_NUM_THREADS`` says otherwise); restored afterwards.
+
+    Warns
+    -----
+    GuardBandWarning
+        The guard band is too small for the error budget.
     """
-    if not isinstance(gbuffer, GBuffer):
-        raise TypeError(f"gbuffer must be a GBuffer, got {type(gbuffer).__name__}")
+    gbuffer = as_gbuffer(image, camera=camera, normals=normals)
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     if impl not in IMPLS:
@@ -105,6 +195,11 @@ def compute_ao(gbuffer: GBuffer, *, method: str = "ssffao", settings: Settings |
     if overrides:
         settings = settings.replace(**overrides)
     gbuffer = _apply_guard(gbuffer, settings)
+    if settings.radius is None:
+        settings = settings.replace(radius=default_radius(gbuffer))
+    note = guard_band_note(gbuffer)
+    if note:
+        warnings.warn(note, GuardBandWarning, stacklevel=2)
     t0 = time.perf_counter()
     stats = {}
     if impl == "fast":
@@ -130,16 +225,55 @@ def compute_ao(gbuffer: GBuffer, *, method: str = "ssffao", settings: Settings |
                     impl=impl, settings=settings, seconds=seconds, stats=stats)
 
 
-def ambient_occlusion(gbuffer: GBuffer, *, method: str = "ssffao",
+def ambient_occlusion(image, *, camera=None, normals=None, method: str = "ssffao",
                       settings: Settings | None = None, impl: str = "fast",
                       **overrides) -> np.ndarray:
     """AO visibility ``1 - A`` of the inner image, float32 ``(H - 2 gy, W - 2 gx)``.
 
-    The one obvious call; :func:`compute_ao` returns every output.
+    The one obvious call, array in, array out; :func:`compute_ao` describes the
+    parameters and returns every output.
 
     >>> import ssffao
-    >>> g = ssffao.demo_gbuffer(size=(64, 36))              # doctest: +SKIP
-    >>> ao = ssffao.ambient_occlusion(g, radius=3.0)        # doctest: +SKIP
+    >>> g = ssffao.demo_gbuffer(size=(64, 36))                          # doctest: +SKIP
+    >>> ao = ssffao.ambient_occlusion(g)                                # doctest: +SKIP
+    >>> cam = ssffao.PerspectiveCamera.from_fov(60, 64, 36)             # doctest: +SKIP
+    >>> ao = ssffao.ambient_occlusion(depth, camera=cam)                # doctest: +SKIP
     """
-    return compute_ao(gbuffer, method=method, settings=settings, impl=impl,
-                      **overrides).visibility
+    return compute_ao(image, camera=camera, normals=normals, method=method,
+                      settings=settings, impl=impl, **overrides).visibility
+
+
+def render(mesh, *, eye, target, up=(0.0, 1.0, 0.0), vfov: float = 60.0, size=(320, 180),
+           guard=GUARD_FRACTION, radius: float | None = None,
+           orthographic_height: float | None = None, progress=None) -> GBuffer:
+    """Render ``mesh`` to a G-buffer (linear depth, view-space normals, guard band).
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh or (vertices, faces) or str or list of str
+        World-space geometry, or mesh files (OBJ, PLY, glTF/GLB, STL, OFF; several are
+        concatenated).
+    eye, target, up : 3 floats
+        Camera placement (world space, Y up by default).
+    vfov : float
+        Vertical field of view of the inner image, degrees.
+    size : (int, int)
+        Inner image ``(width, height)``.
+    guard : float or (int, int)
+        Guard band per side: a fraction of the inner size (default
+        :data:`GUARD_FRACTION`) or ``(gx, gy)`` pixels.
+    radius : float, optional
+        An AO radius to store with the G-buffer (used when AO is asked with none).
+    orthographic_height : float, optional
+        Render orthographically, the inner image spanning this many units vertically.
+    progress : callable, optional
+        ``progress(done, total)`` as rows of rays are traced.
+    """
+    from .scenes.render import render_gbuffer
+    if isinstance(mesh, (str, os.PathLike)) or (isinstance(mesh, (list, tuple)) and mesh
+                                                and isinstance(mesh[0], (str, os.PathLike))):
+        from .scenes.mesh import load_mesh
+        mesh = load_mesh(mesh)
+    return render_gbuffer(mesh, eye, target, vfov_deg=vfov, size=size, guard=guard, up=up,
+                          orthographic_height=orthographic_height, radius=radius,
+                          progress=progress)

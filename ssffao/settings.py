@@ -82,8 +82,11 @@ class Settings:
         Drop the near-field contribution (the paper's timings are for the far field).
     falloff : str or callable or Falloff
         A name from :data:`ssffao.falloff.FALLOFF_NAMES` or a user function of distance.
-    radius : float
-        The falloff radius R, in view-space units.
+    radius : float or None
+        The falloff radius R, in view-space units. None (default): chosen per G-buffer
+        by :func:`ssffao.api.default_radius` when the AO is computed (the radius stored
+        with the G-buffer, else a quarter of its median finite depth); the stage
+        functions need a number.
     quadrature : int
         Nodes (a power of 2) of the composite midpoint rule per piece of a raised horizon
         interval, for the falloff integral.
@@ -114,7 +117,7 @@ class Settings:
     near_exact: bool = True
     far_only: bool = False
     falloff: object = "rational"
-    radius: float = 1.0
+    radius: float | None = None
     quadrature: int = 4
     falloff_distance: str = "segment"
     guard: tuple | None = None
@@ -142,7 +145,8 @@ class Settings:
         s(self, "sector_scale", _float_in("sector_scale", self.sector_scale, 0.0, 64.0))
         s(self, "near_radius", _float_in("near_radius", self.near_radius, 0.0, 1e6))
         s(self, "near_step", _float_in("near_step", self.near_step, 0.0, 64.0, lo_open=True))
-        s(self, "radius", _float_in("radius", self.radius, 0.0, 1e300, lo_open=True))
+        if self.radius is not None:
+            s(self, "radius", _float_in("radius", self.radius, 0.0, 1e300, lo_open=True))
         q = _int_in("quadrature", self.quadrature, 1, 64)
         if q & (q - 1):
             raise ValueError(f"quadrature must be a power of 2 (1, 2, 4, ...), got {q}")
@@ -160,11 +164,19 @@ class Settings:
                 raise ValueError(f"guard must be (gx, gy), got {self.guard!r}")
             s(self, "guard", (_int_in("guard gx", g[0], 0, 1 << 20),
                               _int_in("guard gy", g[1], 0, 1 << 20)))
-        s(self, "_falloff", make_falloff(self.falloff, self.radius))
+        if self.radius is None and not isinstance(self.falloff, Falloff):
+            make_falloff(self.falloff, 1.0)  # the name or function is checked now
+        else:
+            s(self, "_falloff", make_falloff(self.falloff, self.radius))
 
     @property
     def falloff_fn(self) -> Falloff:
         """The :class:`~ssffao.falloff.Falloff` for ``falloff`` and ``radius``."""
+        if self._falloff is None:
+            raise ValueError("Settings.radius is None (automatic): it is chosen per G-buffer "
+                             "when the AO is computed (ssffao.compute_ao, "
+                             "ssffao.api.default_radius); give radius= to call a stage "
+                             "directly")
         return self._falloff
 
     @property

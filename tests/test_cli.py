@@ -86,3 +86,278 @@ def test_bad_settings_and_files(workdir, monkeypatch):
     r = run("demo", "--out", workdir / "d2", "--size", "32x18")
     r = run("ao", workdir / "d2" / "gbuffer.npz", "--out", "x.npy", "--directions", "7")
     assert r.exit_code == 1 and "even" in r.output
+
+
+# -- the first hour: depth images, cameras, flags, messages --------------------------------
+
+def invoke(*args):
+    """Run a command; stdout and stderr apart (click's runner keeps both)."""
+    return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
+
+
+@pytest.fixture(scope="module")
+def frame(tmp_path_factory):
+    """A demo G-buffer, and the same frame as a Blender-style EXR with a camera JSON."""
+    import OpenEXR
+    from ssffao.gbuffer import load_gbuffer
+    d = tmp_path_factory.mktemp("frame")
+    r = run("demo", "--out", d / "demo", "--size", "48x27", "-q")
+    assert r.exit_code == 0, r.output
+    g = load_gbuffer(d / "demo" / "gbuffer.npz")
+    z = np.where(np.isinf(g.depth), 1e10, g.depth).astype(np.float32)
+    rgb = np.zeros_like(z)
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(hdr, {"R": rgb, "G": rgb, "B": rgb, "A": rgb + 1, "Z": z}) as f:
+        f.write(str(d / "single.exr"))
+    with OpenEXR.File(hdr, {"ViewLayer.Combined.R": rgb, "ViewLayer.Depth.Z": z}) as f:
+        f.write(str(d / "multi.exr"))
+    h, w = g.shape
+    cam = {"fx": g.camera.fx, "fy": g.camera.fy, "cx": g.camera.cx, "cy": g.camera.cy,
+           "width": w, "height": h, "guard": [g.gx, g.gy]}
+    (d / "cam.json").write_text(json.dumps(cam))
+    np.save(d / "normals.npy", g.normals)
+    return {"dir": d, "g": g, "gbuffer": d / "demo" / "gbuffer.npz", "ao": d / "demo" / "ao.npy"}
+
+
+@pytest.mark.parametrize("image", ["single.exr", "multi.exr"])
+def test_ao_of_a_blender_exr_with_a_camera(frame, image):
+    d = frame["dir"]
+    out = d / f"{image}.npy"
+    r = invoke("ao", d / image, "--camera", d / "cam.json", "--out", out, "--radius", "3",
+               "--normals", d / "normals.npy")
+    assert r.exit_code == 0, r.output
+    assert "intrinsics form" in r.stderr and "sky" in r.stderr
+    # the same frame as the G-buffer gives the same AO (the EXR holds float32 depth)
+    np.testing.assert_allclose(np.load(out), np.load(frame["ao"]), atol=1e-3)
+
+
+def test_depth_image_needs_a_camera(frame, tmp_path):
+    r = invoke("ao", frame["dir"] / "single.exr", "--out", tmp_path / "a.npy")
+    assert r.exit_code == 1 and "--camera" in r.stderr
+    np.save(tmp_path / "d.npy", frame["g"].depth)
+    r = invoke("ao", tmp_path / "d.npy", "--out", tmp_path / "a.npy")
+    assert r.exit_code == 1 and "--camera" in r.stderr
+    r = invoke("ao", frame["gbuffer"], "--camera", frame["dir"] / "cam.json",
+               "--out", tmp_path / "a.npy")
+    assert r.exit_code == 1 and "own camera" in r.stderr
+
+
+def test_no_command_writes_over_its_input(frame, tmp_path):
+    import shutil
+    g = tmp_path / "g.npz"
+    shutil.copy(frame["gbuffer"], g)
+    before = g.read_bytes()
+    for args in (["ao", g, "--out", g], ["ao", g, "--out", tmp_path / "a.npy", "--png", g],
+                 ["reference", g, "--out", g, "--rays", "1"],
+                 ["compare", frame["ao"], frame["ao"], "--out", frame["ao"]],
+                 ["ao", g, "--out", tmp_path / "x.png", "--png", tmp_path / "x.png"]):
+        r = invoke(*args)
+        assert r.exit_code == 1, args
+        assert any(w in r.stderr for w in ("input", "same file", "extension")), r.stderr
+    assert g.read_bytes() == before
+    assert not (tmp_path / "a.npy").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--out", "a.tif"], "extension must be one of .npy, .npz, .pfm, .exr, .png"),
+    (["--out", "a.npy", "--png", "a.jpg"], "extension must be one of .png"),
+    (["--out", "no/such/folder/a.npy"], "does not exist"),
+    (["--out", "a.npy", "--png", "no/such/a.png"], "does not exist"),
+    (["--out", "a.npy", "--bits", "16"], "--bits applies to PNG outputs"),
+    (["--out", "a.npy", "--threads", "0"], "--threads"),
+    (["--out", "a.npy", "--radius", "0"], "--radius must be positive"),
+])
+def test_outputs_are_checked_before_computing(frame, tmp_path, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    import ssffao.api
+    monkeypatch.setattr(ssffao.api, "compute_ao", lambda *a, **k: pytest.fail("computed"))
+    r = invoke("ao", frame["gbuffer"], *args)
+    assert r.exit_code != 0 and message in r.output
+    assert "Traceback" not in r.output and sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_png_outputs(frame, tmp_path):
+    from PIL import Image
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.png", "--bits", "16", "-q")
+    assert r.exit_code == 0 and r.output == ""
+    with Image.open(tmp_path / "a.png") as im:
+        assert im.mode == "I;16"
+    ao = np.load(frame["ao"])
+    from ssffao.io import load_ao
+    np.testing.assert_allclose(load_ao(tmp_path / "a.png"), ao, atol=0.5 / 65535 + 1e-7)
+
+
+def test_json_is_pure_and_quiet_is_quiet(frame, tmp_path):
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--json", "--stats")
+    assert r.exit_code == 0
+    payload = json.loads(r.stdout)
+    assert payload["radius"] == 3.0 and payload["stats"]["receivers"] > 0
+    assert "note:" in r.stderr  # the notes go to stderr, never into the JSON
+    for args in (["ao", frame["gbuffer"], "--out", tmp_path / "b.npy"],
+                 ["render", "--scene", "boxes", "--size", "16x9", "--out", tmp_path / "b.npz"],
+                 ["reference", frame["gbuffer"], "--out", tmp_path / "r.npy", "--rays", "2",
+                  "--processes", "1"],
+                 ["compare", frame["ao"], frame["ao"]],
+                 ["demo", "--size", "16x9", "--out", tmp_path / "demo"]):
+        r = invoke(*args, "-q")
+        assert r.exit_code == 0 and r.output == "", (args, r.output)
+        r = invoke(*args, "--json", "--no-progress")
+        assert r.exit_code == 0
+        assert isinstance(json.loads(r.stdout), dict), args
+
+
+def test_progress_bars_only_on_a_terminal(frame, tmp_path, monkeypatch):
+    import ssffao.cli as cli
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
+    assert "orientation" not in r.stderr  # the runner's stderr is not a terminal
+    monkeypatch.setattr(cli, "_stderr_is_terminal", lambda: True)
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
+    assert "AO (ssffao)" in r.stderr and "orientation" in r.stderr
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--no-progress")
+    assert "orientation" not in r.stderr
+    r = invoke("render", "--scene", "boxes", "--size", "16x9", "--out", tmp_path / "b.npz")
+    assert "row" in r.stderr
+
+
+def test_compile_note_when_the_kernel_cache_is_cold(frame, tmp_path, monkeypatch):
+    import ssffao._jitcache as jc
+    monkeypatch.setattr(jc, "kernels_cached", lambda: False)
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
+    assert "compiling kernels (first run only, about a minute)" in r.stderr
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "-q")
+    assert r.output == ""
+    monkeypatch.setattr(jc, "kernels_cached", lambda: True)
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
+    assert "compiling" not in r.stderr
+
+
+def test_threads(frame, tmp_path):
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--threads", "1")
+    assert r.exit_code == 0, r.output
+    np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), np.load(frame["ao"]))
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--threads", "4096")
+    assert r.exit_code == 1 and "threads must be between" in r.stderr
+
+
+def test_the_guard_band_warning_reaches_the_user(frame, tmp_path):
+    from ssffao.gbuffer import save_gbuffer
+    save_gbuffer(tmp_path / "crop.npz", frame["g"].crop_inner())
+    r = invoke("ao", tmp_path / "crop.npz", "--out", tmp_path / "a.npy")
+    assert r.exit_code == 0 and "no guard band" in r.stderr and "gx=5" in r.stderr
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
+    assert "guard band" not in r.stderr
+
+
+# -- compare for GPU output ----------------------------------------------------------------
+
+def _gpu_capture(ao, path, *, flip=False, rgba=True):
+    codes = np.rint(np.clip(ao, 0, 1) * 255).astype(np.uint8)
+    if flip:
+        codes = codes[::-1]
+    img = np.dstack([codes, codes, codes, np.full_like(codes, 255)]) if rgba else codes
+    from ssffao.io import write_png
+    write_png(path, img)
+
+
+def test_compare_an_rgba_capture_upside_down(frame, tmp_path):
+    ao = np.load(frame["ao"])
+    _gpu_capture(ao, tmp_path / "gl.png", flip=True)
+    r = invoke("compare", tmp_path / "gl.png", frame["ao"])
+    assert r.exit_code == 0
+    bad = json.loads(r.stdout)
+    assert bad["e_A"] > 0.02 and "--flip-y" in r.stderr
+    r = invoke("compare", tmp_path / "gl.png", frame["ao"], "--flip-y")
+    good = json.loads(r.stdout)
+    assert good["e_A"] < 0.5 / 255 + 1e-6 and "upside down" not in r.stderr
+    # differing channels need --channel
+    codes = np.rint(ao * 255).astype(np.uint8)
+    from ssffao.io import write_png
+    write_png(tmp_path / "rg.png", np.dstack([codes, 255 - codes, codes]))
+    r = invoke("compare", tmp_path / "rg.png", frame["ao"])
+    assert r.exit_code == 1 and "--channel" in r.stderr
+    r = invoke("compare", tmp_path / "rg.png", frame["ao"], "--channel", "B")
+    assert r.exit_code == 0 and json.loads(r.stdout)["e_A"] < 0.5 / 255 + 1e-6
+
+
+def test_compare_leaves_sky_out_by_default(frame, tmp_path):
+    ao = np.load(frame["ao"])
+    g = frame["g"]
+    sky = np.isinf(g.depth[g.inner])
+    test = np.clip(ao - 0.05 * ~sky, 0, 1)
+    np.save(tmp_path / "t.npy", test)
+    by_ref = json.loads(invoke("compare", tmp_path / "t.npy", frame["ao"]).stdout)
+    by_gbuffer = json.loads(invoke("compare", tmp_path / "t.npy", frame["ao"], "--gbuffer",
+                                   frame["gbuffer"]).stdout)
+    with_sky = json.loads(invoke("compare", tmp_path / "t.npy", frame["ao"],
+                                 "--include-sky").stdout)
+    assert by_ref["pixels"] == by_gbuffer["pixels"] == int((~sky).sum())
+    assert by_ref["e_A"] == pytest.approx(by_gbuffer["e_A"])
+    assert with_sky["pixels"] == sky.size and with_sky["e_A"] < by_ref["e_A"]
+    # the sky mask from a depth image and its camera
+    r = invoke("compare", tmp_path / "t.npy", frame["ao"], "--gbuffer",
+               frame["dir"] / "single.exr", "--camera", frame["dir"] / "cam.json")
+    assert json.loads(r.stdout)["pixels"] == by_gbuffer["pixels"]
+
+
+def test_compare_max_e_a_and_pictures(frame, tmp_path):
+    from PIL import Image
+    ao = np.load(frame["ao"])
+    np.save(tmp_path / "t.npy", np.clip(ao + 0.03, 0, 1))
+    r = invoke("compare", tmp_path / "t.npy", frame["ao"], "--max-e-a", "2%",
+               "--heatmap", tmp_path / "h.png", "--out", tmp_path / "e.png")
+    assert r.exit_code == 1 and "exceeds --max-e-a 0.02" in r.stderr
+    assert json.loads(r.stdout)["e_A"] > 0.02
+    r = invoke("compare", tmp_path / "t.npy", frame["ao"], "--max-e-a", "0.05")
+    assert r.exit_code == 0
+    with Image.open(tmp_path / "h.png") as im:
+        assert im.size[0] > 2 * ao.shape[1]  # the map and its colour bar
+    for opt, name in (("--out", "no/such/e.png"), ("--heatmap", "x.txt")):
+        r = invoke("compare", tmp_path / "t.npy", frame["ao"], opt, tmp_path / name)
+        assert r.exit_code == 1 and "Traceback" not in r.output and opt in r.stderr
+
+
+# -- render ----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("args, message", [
+    (["--scene", "boxes", "--vfov", "0"], "--vfov must be between 0 and 180"),
+    (["--scene", "boxes", "--radius", "0"], "--radius must be positive"),
+    (["--scene", "boxes", "--size", "100000x100000"], "too large"),
+    (["--scene", "sponza"], "use shared:sponza"),
+    (["--scene", "boxes", "--out", "g.npy"], "extension must be one of .npz"),
+])
+def test_render_errors_are_one_line(tmp_path, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    if "--out" not in args:
+        args = args + ["--out", "g.npz"]
+    r = invoke("render", *args)
+    assert r.exit_code != 0 and message in r.output and "Traceback" not in r.output
+
+
+def test_render_with_a_camera_json(tmp_path):
+    import trimesh
+    from ssffao.gbuffer import load_gbuffer
+    box = trimesh.creation.box(extents=(2, 1, 2))
+    box.export(tmp_path / "box.obj")
+    (tmp_path / "view.json").write_text(json.dumps({"eye": [3, 3, 3], "target": [0, 0, 0],
+                                                    "vfov_deg": 50}))
+    r = invoke("render", tmp_path / "box.obj", "--camera", tmp_path / "view.json", "--size",
+               "40x30", "--out", tmp_path / "a.npz")
+    assert r.exit_code == 0, r.output
+    r = invoke("render", tmp_path / "box.obj", "--eye", "3,3,3", "--target", "0,0,0",
+               "--vfov", "50", "--size", "40x30", "--out", tmp_path / "b.npz")
+    a, b = load_gbuffer(tmp_path / "a.npz"), load_gbuffer(tmp_path / "b.npz")
+    np.testing.assert_array_equal(a.depth, b.depth)
+    assert a.camera == b.camera and (a.gx, a.gy) == (b.gx, b.gy) == (4, 3)
+    r = invoke("render", tmp_path / "box.obj", "--camera", tmp_path / "view.json", "--eye",
+               "1,1,1", "--out", tmp_path / "c.npz")
+    assert r.exit_code != 0 and "drop --eye" in r.output
+
+
+def test_camera_json_problems_are_one_line(frame, tmp_path):
+    np.save(tmp_path / "d.npy", frame["g"].depth)
+    (tmp_path / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    (tmp_path / "huge.json").write_text('{"fx": ' + "1" * 5000 + "}")
+    for cam in ("deep.json", "huge.json"):
+        r = invoke("ao", tmp_path / "d.npy", "--camera", tmp_path / cam, "--out",
+                   tmp_path / "a.npy")
+        assert r.exit_code == 1 and cam in r.stderr and "Traceback" not in r.output

@@ -6,7 +6,10 @@ from ssffao.settings import Settings
 def test_defaults_are_the_papers():
     s = Settings()
     assert s.directions == 16 and s.orientations == 8 and s.b0 == 10 and s.views == 1
-    assert s.falloff_fn.name == "rational"
+    assert s.falloff == "rational" and s.radius is None  # automatic, per G-buffer
+    assert Settings(radius=2.0).falloff_fn.name == "rational"
+    with pytest.raises(ValueError, match="radius is None"):
+        s.falloff_fn
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -72,9 +72,10 @@ view; the depth images are 672 x 512)::
 
     {"vfov_deg": 60.0, "width": 640, "height": 480, "guard": [16, 16]}
 
-The same camera from Blender's lens settings (36 mm sensor, sensor fit auto)::
+About the same camera from Blender's lens settings (36 mm sensor, sensor fit auto, so
+the sensor width spans the 640 pixels: ``fx = 23.383 / 36 * 640``)::
 
-    {"lens_mm": 41.569, "sensor_width_mm": 36, "width": 640, "height": 480,
+    {"lens_mm": 23.383, "sensor_width_mm": 36, "width": 640, "height": 480,
      "guard": [16, 16]}
 
 and in intrinsics form, as :func:`write_camera_json` writes it::

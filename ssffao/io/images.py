@@ -173,14 +173,20 @@ def open_npz(path, what: str = "image"):
     """The members of a ``.npz`` file, opened lazily (``np.load``); a ValueError naming
     the file when it is not a zip archive."""
     path = os.fspath(path)
-    data = read_bytes(path, what)
-    if not data.startswith((b"PK\x03\x04", b"PK\x05\x06")):
-        raise ValueError(f"cannot read {path}: not a valid .npz file (not a zip archive)")
+    check_exists(path, what)
     try:
-        return np.load(_io.BytesIO(data), allow_pickle=False)
+        with open(path, "rb") as f:
+            magic = f.read(4)
+    except OSError as exc:
+        raise ValueError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
+    if magic not in (b"PK\x03\x04", b"PK\x05\x06"):
+        raise ValueError(f"cannot read {what} {path}: not a valid .npz file (not a zip "
+                         "archive)")
+    try:
+        return np.load(path, allow_pickle=False)
     except Exception as exc:  # BadZipFile, ValueError, ...
-        raise ValueError(f"cannot read {path}: malformed or truncated .npz file ({exc})") \
-            from None
+        raise ValueError(f"cannot read {what} {path}: malformed or truncated .npz file "
+                         f"({exc})") from None
 
 
 def npz_member(z, name, path):

@@ -111,15 +111,29 @@ def ground_plane(mesh, *, margin: float = 3.0, offset: float = 0.0):
     return trimesh.Trimesh(v, [[0, 2, 1], [0, 3, 2]], process=False)
 
 
+def _is_scene_folder(c: Path) -> bool:
+    return (c / "README.md").exists() or any(c.glob("*/SOURCE.txt"))
+
+
 def shared_scenes_dir() -> Path | None:
-    """The shared real-scene folder, or ``None`` if there is none."""
+    """The shared real-scene folder, or ``None`` if there is none.
+
+    ``SSFFAO_SCENES`` names it; when it is set but does not name a scene folder (one with
+    a ``README.md`` or ``*/SOURCE.txt``) that is an error, not a silent fall-back.
+    Without it, ``shared/scenes`` beside the checkout or the working folder is used.
+    """
     env = os.environ.get("SSFFAO_SCENES")
-    candidates = [Path(env)] if env else []
+    if env:
+        if not _is_scene_folder(Path(env)):
+            raise FileNotFoundError(f"SSFFAO_SCENES is set to {env}, which is not a scene "
+                                    "folder (it has no README.md and no */SOURCE.txt); fix "
+                                    "or unset it")
+        return Path(env)
     here = Path(__file__).resolve()
-    candidates += [here.parents[3] / "shared" / "scenes", Path.cwd().parent / "shared" / "scenes",
-                   Path.cwd() / "shared" / "scenes"]
+    candidates = [here.parents[3] / "shared" / "scenes", Path.cwd().parent / "shared" / "scenes",
+                  Path.cwd() / "shared" / "scenes"]
     for c in candidates:
-        if (c / "README.md").exists() or any(c.glob("*/SOURCE.txt")):
+        if _is_scene_folder(c):
             return c
     return None
 
@@ -152,7 +166,10 @@ def shared_scene(name: str, root: Path | None = None) -> SceneSpec:
                          f"{', '.join(SHARED_SCENES)}")
     root = root or shared_scenes_dir()
     if root is None:
-        raise FileNotFoundError("the shared scene folder was not found; set SSFFAO_SCENES")
+        raise FileNotFoundError(f"shared:{name} needs the shared real scenes, which are not "
+                                "installed (looked for shared/scenes beside the checkout "
+                                "and the working folder); set SSFFAO_SCENES to their folder, "
+                                "or use a procedural scene: courtyard, terrain, boxes, canyon")
     files, eye, target, vfov, radius, ground, desc = SHARED_SCENES[name]
     mesh = load_mesh([root / f for f in files])
     if ground:

@@ -779,6 +779,10 @@ def procedural_scene(name: str, seed: int = 0, **kw) -> SceneSpec:
     try:
         gen = PROCEDURAL[name]
     except (KeyError, TypeError):
+        from .mesh import SHARED_SCENES
         valid = ", ".join(sorted(PROCEDURAL))
-        raise ValueError(f"unknown procedural scene {name!r}; valid names: {valid}") from None
+        hint = (f"; {name!r} is a shared real scene: use shared:{name}"
+                if name in SHARED_SCENES else "")
+        raise ValueError(f"unknown procedural scene {name!r}; valid names: {valid}{hint}") \
+            from None
     return gen(seed, **kw)
