@@ -13,8 +13,9 @@ The guard band
 --------------
 AO near the border of an image misses the occluders outside it, so the result is too
 bright there. :func:`compute_ao` warns (:class:`GuardBandWarning`) when the guard band is
-below half of :data:`GUARD_FRACTION` of the inner size on either axis;
-``docs/guard_band.md`` has the measurements behind that fraction.
+below :data:`GUARD_FRACTION` of the inner size on either axis, and says what the error
+budget needs; ``docs/guard_band.md`` has the measurements behind both
+(``benchmarks/guard_band.py``).
 """
 
 from __future__ import annotations
@@ -30,13 +31,17 @@ from .gbuffer import GBuffer
 from .settings import METHODS, Settings
 
 __all__ = ["AOResult", "ambient_occlusion", "compute_ao", "default_radius", "render",
-           "GuardBandWarning", "GUARD_FRACTION", "IMPLS"]
+           "GuardBandWarning", "GUARD_FRACTION", "BUDGET_GUARD_FRACTIONS", "IMPLS"]
 
 IMPLS = ("fast", "reference")
 
-# Guard band per side, as a fraction of the inner size, that keeps the border's extra
-# error within the error budget (docs/guard_band.md, benchmarks/guard_band.py).
+# Guard band per side, as a fraction of the inner size: the least a buffer should have
+# (the paper's; ssffao render's default): it removes most of the border's error.
 GUARD_FRACTION = 0.1
+# What keeping the border's extra e_A within the budget of docs/guard_band.md (0.1
+# percentage points) needed on the measured scenes: the first for a radius small against
+# the scene depth, the second for a large one.
+BUDGET_GUARD_FRACTIONS = (0.2, 0.3)
 
 
 class GuardBandWarning(UserWarning):
@@ -97,15 +102,18 @@ def guard_band_note(gbuffer: GBuffer) -> str | None:
     """Why ``gbuffer``'s guard band is too small for the error budget, or None."""
     h, w = gbuffer.inner_shape
     need = (round(GUARD_FRACTION * w), round(GUARD_FRACTION * h))
-    if gbuffer.gx >= need[0] / 2 and gbuffer.gy >= need[1] / 2:
+    if gbuffer.gx >= need[0] and gbuffer.gy >= need[1]:
         return None
     have = ("no guard band" if gbuffer.gx == gbuffer.gy == 0 else
             f"a guard band of only gx={gbuffer.gx}, gy={gbuffer.gy} pixels")
+    lo, hi = (f"{100 * f:g}%" for f in BUDGET_GUARD_FRACTIONS)
     return (f"the depth buffer has {have}: AO near the image border misses the occluders "
-            f"outside it and comes out too bright there. The error budget needs about "
+            "outside it and comes out too bright there. Give it at least "
             f"{100 * GUARD_FRACTION:g}% of the inner size per side (gx={need[0]}, "
-            f"gy={need[1]} for {w}x{h}): render a larger image with the same focal length "
-            "and give its guard band (docs/guard_band.md)")
+            f"gy={need[1]} for {w}x{h}); keeping the border's extra error within the budget "
+            f"needed {lo} to {hi} on the measured scenes, the more the larger the AO radius "
+            "is against the depth (docs/guard_band.md). Render a larger image with the same "
+            "focal length and give its guard band (camera JSON \"guard\")")
 
 
 def _with_threads(threads, fn, *args, **kwargs):

@@ -367,8 +367,11 @@ def test_guard_band_warning(demo_gbuffer):
     with warnings.catch_warnings():
         warnings.simplefilter("error", ssffao.GuardBandWarning)
         ssffao.compute_ao(g, directions=8)  # a 10% guard band: no warning
-    with pytest.warns(ssffao.GuardBandWarning, match=r"no guard band.*gx=5, gy=3"):
+    with pytest.warns(ssffao.GuardBandWarning, match=r"no guard band.*gx=5, gy=3.*20% to 30%"):
         ssffao.compute_ao(g.crop_inner(), directions=8)
+    small = GBuffer(g.depth[1:-1, 1:-1], g.camera.with_offset(1, 1), g.gx - 1, g.gy - 1)
+    with pytest.warns(ssffao.GuardBandWarning, match="only gx=4, gy=2"):
+        ssffao.compute_ao(small, directions=8)
 
 
 def test_progress_is_called_per_orientation(demo_gbuffer):
