@@ -10,8 +10,12 @@ occluders reach 30% beyond the image on every side), then the buffer cropped to 
 guard bands, ssffao's AO of the inner image of each crop (fast path, N = 16, B0 = 10,
 rational falloff with the scene's radius), and its e_A against the one reference over
 the inner non-sky pixels. The "extra" columns are the e_A added by the narrower guard
-band (e_A minus the e_A with the 30% band); the border's share of it is what a missing
-guard band costs.
+band (e_A minus the e_A with the 30% band): what a narrower guard band costs. A scene
+that "needs" 30% may need more: 30% is the widest band measured, and the reference itself
+sees no further.
+
+The accuracy tables (docs/accuracy.md) measure the method against a reference on the same
+buffer, so they do not include this cost.
 """
 
 from __future__ import annotations
