@@ -192,6 +192,13 @@ def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
     GuardBandWarning
         The guard band is too small for the error budget.
     """
+    return _compute(image, camera=camera, normals=normals, method=method, settings=settings,
+                    impl=impl, progress=progress, threads=threads, overrides=overrides)
+
+
+def _compute(image, *, camera, normals, method, settings, impl, progress, threads, overrides):
+    # warnings point at the caller of compute_ao / ambient_occlusion
+    stacklevel = 3
     gbuffer = as_gbuffer(image, camera=camera, normals=normals)
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
@@ -207,7 +214,7 @@ def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
         settings = settings.replace(radius=default_radius(gbuffer))
     note = guard_band_note(gbuffer)
     if note:
-        warnings.warn(note, GuardBandWarning, stacklevel=2)
+        warnings.warn(note, GuardBandWarning, stacklevel=stacklevel)
     t0 = time.perf_counter()
     stats = {}
     if impl == "fast":
@@ -217,7 +224,7 @@ def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
             fast_ao = None
         if fast_ao is None:
             warnings.warn("the fast path is not available; using the NumPy reference",
-                          RuntimeWarning, stacklevel=2)
+                          RuntimeWarning, stacklevel=stacklevel)
             impl = "reference"
         else:
             res = _with_threads(threads, fast_ao, gbuffer, settings, method=method,
@@ -247,8 +254,8 @@ def ambient_occlusion(image, *, camera=None, normals=None, method: str = "ssffao
     >>> cam = ssffao.PerspectiveCamera.from_fov(60, 64, 36)             # doctest: +SKIP
     >>> ao = ssffao.ambient_occlusion(depth, camera=cam)                # doctest: +SKIP
     """
-    return compute_ao(image, camera=camera, normals=normals, method=method,
-                      settings=settings, impl=impl, **overrides).visibility
+    return _compute(image, camera=camera, normals=normals, method=method, settings=settings,
+                    impl=impl, progress=None, threads=None, overrides=overrides).visibility
 
 
 def render(mesh, *, eye, target, up=(0.0, 1.0, 0.0), vfov: float = 60.0, size=(320, 180),

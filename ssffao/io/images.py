@@ -161,8 +161,20 @@ def read_npy(path) -> np.ndarray:
     data = read_bytes(path, "image")
     if not data.startswith(_NPY_MAGIC):
         raise ValueError(f"cannot read {path}: not a .npy file (bad magic bytes)")
+    fp = _io.BytesIO(data)
     try:
-        a = np.load(_io.BytesIO(data), allow_pickle=False)
+        # the header first: a damaged one may declare a huge array, which np.load would
+        # allocate before it notices the data is not there
+        fmt = np.lib.format
+        version = fmt.read_magic(fp)
+        header = {(1, 0): fmt.read_array_header_1_0, (2, 0): fmt.read_array_header_2_0}
+        shape, _, dtype = header[version](fp) if version in header else ((0,), 0, np.dtype("u1"))
+        need = int(np.prod(shape, dtype=object)) * dtype.itemsize
+        if need > len(data) - fp.tell():
+            raise ValueError(f"the header declares {shape} {dtype} ({need:,} bytes), the file "
+                             f"holds {len(data) - fp.tell():,}")
+        fp.seek(0)
+        a = np.load(fp, allow_pickle=False)
     except Exception as exc:  # ValueError (truncated, object dtype), EOFError, ...
         raise ValueError(f"cannot read {path}: malformed or truncated .npy file ({exc})") \
             from None
