@@ -20,6 +20,7 @@ import click
 import numpy as np
 
 from . import __version__
+from . import validation as V
 from .falloff import FALLOFF_NAMES
 from .settings import METHODS
 
@@ -179,16 +180,20 @@ def _fraction(ctx, param, value):
         v = float(value[:-1]) / 100 if value.endswith("%") else float(value)
     except ValueError:
         raise click.BadParameter(f"must be a number such as 0.02 or 2%, got {value!r}")
-    if not (math.isfinite(v) and v >= 0):
-        raise click.BadParameter(f"must be finite and >= 0, got {value!r}")
-    return v
+    try:
+        return V.real(v, param.opts[0], lo=0.0)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc)) from None
 
 
 def _positive(name):
     def check(ctx, param, value):
-        if value is not None and not (math.isfinite(value) and value > 0):
-            raise click.BadParameter(f"{name} must be positive, got {value}")
-        return value
+        if value is None:
+            return None
+        try:
+            return V.positive(value, name)
+        except ValueError as exc:
+            raise click.BadParameter(str(exc)) from None
     return check
 
 

@@ -361,3 +361,21 @@ def test_camera_json_problems_are_one_line(frame, tmp_path):
         r = invoke("ao", tmp_path / "d.npy", "--camera", tmp_path / cam, "--out",
                    tmp_path / "a.npy")
         assert r.exit_code == 1 and cam in r.stderr and "Traceback" not in r.output
+
+
+def test_scene_folder_that_is_not_one(tmp_path, monkeypatch):
+    monkeypatch.setenv("SSFFAO_SCENES", str(tmp_path / "nowhere"))
+    r = invoke("render", "--scene", "shared:sponza", "--out", tmp_path / "s.npz")
+    assert r.exit_code == 1 and "SSFFAO_SCENES is set to" in r.stderr
+    from ssffao.scenes.mesh import shared_scenes_dir
+    with pytest.raises(FileNotFoundError, match="not a scene folder"):
+        shared_scenes_dir()
+
+
+def test_reference_of_a_depth_image(frame, tmp_path):
+    d = frame["dir"]
+    r = invoke("reference", d / "multi.exr", "--camera", d / "cam.json", "--out",
+               tmp_path / "r.npy", "--rays", "4", "--processes", "1", "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["rays_per_pixel"] == 4
+    assert np.load(tmp_path / "r.npy").shape == frame["g"].inner_shape

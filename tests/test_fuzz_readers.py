@@ -17,6 +17,9 @@ import io
 import json
 import os
 import tempfile
+import warnings
+import zipfile
+import zlib
 from functools import lru_cache
 
 import numpy as np
@@ -102,12 +105,75 @@ def damaged(draw, kind):
     return bytes(data)
 
 
+def _fix_png_crcs(data: bytes) -> bytes:
+    """Recompute every chunk CRC, so damage reaches the decoder instead of the CRC check."""
+    out, pos = bytearray(data[:8]), 8
+    while pos + 12 <= len(data):
+        n = int.from_bytes(data[pos:pos + 4], "big")
+        if pos + 12 + n > len(data):
+            break
+        body = data[pos + 4:pos + 8 + n]
+        out += data[pos:pos + 4] + body + zlib.crc32(body).to_bytes(4, "big")
+        pos += 12 + n
+    return bytes(out + data[pos:])
+
+
+def _rezip(members: dict) -> bytes:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, b in members.items():
+            z.writestr(name, b)
+    return buf.getvalue()
+
+
+@st.composite
+def damaged_inside(draw, kind):
+    """Damage past the format's checksums: PNG chunks with their CRCs redone, ``.npz``
+    members damaged and zipped again."""
+    data = draw(damaged(kind))
+    if kind.endswith(".png"):
+        return _fix_png_crcs(data)
+    with zipfile.ZipFile(io.BytesIO(valid_bytes(kind))) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    name = draw(st.sampled_from(sorted(members)))
+    b = bytearray(members[name])
+    for _ in range(draw(st.integers(1, 4))):
+        i = draw(st.integers(0, len(b) - 1))
+        b[i] = draw(st.integers(0, 255))
+    if draw(st.booleans()):
+        del b[draw(st.integers(0, len(b) - 1)):]
+    members[name] = bytes(b)
+    return _rezip(members)
+
+
+_JSON_KEYS = ["type", "fx", "fy", "cx", "cy", "K", "vfov_deg", "hfov_deg", "lens_mm",
+              "sensor_width_mm", "sensor_height_mm", "sensor_fit", "shift_x", "width",
+              "height", "guard", "guard_fraction", "projection", "depth", "background", "eye",
+              "target", "up", "camera_to_world", "sx", "sy", "view_height", "ortho_scale",
+              "pixel_center", "_c", "x"]
+_JSON_SCALARS = st.one_of(st.none(), st.booleans(), st.integers(-10 ** 6, 10 ** 6),
+                          st.floats(allow_nan=False), st.sampled_from(
+                              ["perspective", "orthographic", "linear", "ndc", "auto", ""]))
+_JSON_VALUES = st.recursive(_JSON_SCALARS, lambda c: st.lists(c, max_size=17), max_leaves=20)
+
+
+def camera_objects():
+    """JSON objects made of the camera keys with values of every JSON type."""
+    return st.dictionaries(st.sampled_from(_JSON_KEYS), _JSON_VALUES, max_size=8).map(
+        lambda d: json.dumps(d).encode())
+
+
 def raw_bytes(kind):
-    """Random bytes; the format's magic and random bytes; a damaged valid file."""
+    """Random bytes; the format's magic and random bytes; a damaged valid file (and past
+    its checksums; for JSON, well-formed objects of the camera keys)."""
     magic = valid_bytes(kind)[:8]
-    return st.one_of(st.binary(max_size=512),
-                     st.binary(max_size=512).map(lambda b: magic + b),
-                     damaged(kind))
+    options = [st.binary(max_size=512), st.binary(max_size=512).map(lambda b: magic + b),
+               damaged(kind)]
+    if kind.endswith((".png", ".npz")):
+        options.append(damaged_inside(kind))
+    if kind.endswith(".json"):
+        options.append(camera_objects())
+    return st.one_of(options)
 
 
 def _gbuffer_ok(g):
@@ -174,13 +240,17 @@ def test_reader_survives_damaged_bytes(name, reader, kind, check):
     def run(data):
         with open(path, "wb") as f:
             f.write(data)
-        with contextlib.redirect_stdout(io.StringIO()) as printed:
+        with contextlib.redirect_stdout(io.StringIO()) as printed, \
+                warnings.catch_warnings(record=True) as warned:
+            warnings.simplefilter("always")
             try:
                 result = reader(path)
             except ValueError as exc:
                 assert path in str(exc), f"{name}: the message does not name the file: {exc}"
-                return
+                result = None
         assert printed.getvalue() == "", f"{name} printed {printed.getvalue()!r}"
-        check(result)
+        assert not warned, f"{name} let a warning out: {warned[0].message}"
+        if result is not None:
+            check(result)
 
     run()

@@ -894,3 +894,39 @@ def test_failed_write_keeps_old_file_and_no_temporaries(tmp_path, monkeypatch, e
 def test_write_into_missing_folder(tmp_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         sio.write_image(tmp_path / "no" / "such" / "a.npy", np.zeros((2, 2)))
+
+
+def test_atomic_writes_follow_the_umask_without_changing_it(tmp_path, monkeypatch):
+    old = os.umask(0o027)
+    try:
+        monkeypatch.setattr(sio.atomic.os, "umask",
+                            lambda *a: pytest.fail("the writer must not touch the umask"))
+        sio.atomic_write_text(tmp_path / "a.txt", "x")
+        sio.save_ao(tmp_path / "a.npy", np.zeros((2, 2)))
+    finally:
+        monkeypatch.undo()
+        os.umask(old)
+    assert os.stat(tmp_path / "a.txt").st_mode & 0o777 == 0o640
+    assert os.stat(tmp_path / "a.npy").st_mode & 0o777 == 0o640
+
+
+def test_io_import_leaves_the_umask_alone():
+    import subprocess
+    import sys
+    code = ("import os; os.umask(0o077); import ssffao.io; "
+            "print(oct(os.umask(0)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "0o77"
+
+
+def test_check_output_path(tmp_path):
+    assert sio.check_output_path(tmp_path / "a.npy", extensions=(".npy",))
+    with pytest.raises(ValueError, match="extension must be one of .npy"):
+        sio.check_output_path(tmp_path / "a.tif", extensions=(".npy",))
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        sio.check_output_path(tmp_path / "no" / "a.npy")
+    with pytest.raises(IsADirectoryError, match="it is a folder"):
+        sio.check_output_path(tmp_path)
+    with pytest.raises(IsADirectoryError):
+        sio.atomic_write_text(tmp_path, "x")

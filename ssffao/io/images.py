@@ -18,8 +18,10 @@ arrays are ``(H, W)`` scalars (depth, AO) or ``(H, W, 3)`` vectors (normals):
 
 from __future__ import annotations
 
+import contextlib
 import io as _io
 import os
+import warnings
 
 import numpy as np
 
@@ -163,52 +165,71 @@ def read_npy(path) -> np.ndarray:
         raise ValueError(f"cannot read {path}: not a .npy file (bad magic bytes)")
     fp = _io.BytesIO(data)
     try:
-        # the header first: a damaged one may declare a huge array, which np.load would
-        # allocate before it notices the data is not there
-        fmt = np.lib.format
-        version = fmt.read_magic(fp)
-        header = {(1, 0): fmt.read_array_header_1_0, (2, 0): fmt.read_array_header_2_0}
-        shape, _, dtype = header[version](fp) if version in header else ((0,), 0, np.dtype("u1"))
-        need = int(np.prod(shape, dtype=object)) * dtype.itemsize
-        if need > len(data) - fp.tell():
-            raise ValueError(f"the header declares {shape} {dtype} ({need:,} bytes), the file "
-                             f"holds {len(data) - fp.tell():,}")
-        fp.seek(0)
-        a = np.load(fp, allow_pickle=False)
+        with warnings.catch_warnings():
+            # numpy warns about headers it has to repair (Python 2 files, odd escapes);
+            # they load or fail all the same, and the warning would reach the user's terminal
+            warnings.simplefilter("ignore")
+            a = _load_npy(fp, len(data))
     except Exception as exc:  # ValueError (truncated, object dtype), EOFError, ...
         raise ValueError(f"cannot read {path}: malformed or truncated .npy file ({exc})") \
             from None
     return check_read_array(a, path, "image")
 
 
+def _load_npy(fp, size):
+    """``np.load`` of an in-memory ``.npy`` of ``size`` bytes, after checking that the data
+    its header declares is there: a damaged header may declare a huge array, which
+    ``np.load`` would allocate before it notices the data is missing."""
+    fmt = np.lib.format
+    version = fmt.read_magic(fp)
+    header = {(1, 0): fmt.read_array_header_1_0, (2, 0): fmt.read_array_header_2_0}
+    shape, _, dtype = header[version](fp) if version in header else ((0,), 0, np.dtype("u1"))
+    need = int(np.prod(shape, dtype=object)) * dtype.itemsize
+    if need > size - fp.tell():
+        raise ValueError(f"the header declares {shape} {dtype} ({need:,} bytes), the file "
+                         f"holds {size - fp.tell():,}")
+    fp.seek(0)
+    return np.load(fp, allow_pickle=False)
+
+
+@contextlib.contextmanager
 def open_npz(path, what: str = "image"):
-    """The members of a ``.npz`` file, opened lazily (``np.load``); a ValueError naming
-    the file when it is not a zip archive."""
+    """The members of a ``.npz`` file, opened lazily (``np.load``), as a context manager;
+    a ValueError naming the file when it is not a zip archive."""
     path = os.fspath(path)
     check_exists(path, what)
     try:
-        with open(path, "rb") as f:
-            magic = f.read(4)
+        f = open(path, "rb")
     except OSError as exc:
         raise ValueError(f"cannot read {what} {path}: {exc.strerror or exc}") from None
-    if magic not in (b"PK\x03\x04", b"PK\x05\x06"):
-        raise ValueError(f"cannot read {what} {path}: not a valid .npz file (not a zip "
-                         "archive)")
-    try:
-        return np.load(path, allow_pickle=False)
-    except Exception as exc:  # BadZipFile, ValueError, ...
-        raise ValueError(f"cannot read {what} {path}: malformed or truncated .npz file "
-                         f"({exc})") from None
+    with f:
+        if f.read(4) not in (b"PK\x03\x04", b"PK\x05\x06"):
+            raise ValueError(f"cannot read {what} {path}: not a valid .npz file (not a zip "
+                             "archive)")
+        f.seek(0)
+        try:
+            z = np.load(f, allow_pickle=False)
+        except Exception as exc:  # BadZipFile, ValueError, ...
+            raise ValueError(f"cannot read {what} {path}: malformed or truncated .npz file "
+                             f"({exc})") from None
+        with z:
+            yield z
 
 
 def npz_member(z, name, path):
     """One member of an open ``.npz``, decompressed; a ValueError naming the file and the
     member when it is unreadable."""
     try:
-        return z[name]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # as in read_npy
+            a = z[name]
     except Exception as exc:  # BadZipFile, zlib.error, ValueError, EOFError, ...
         raise ValueError(f"cannot read {os.fspath(path)}: member {name!r} is malformed or "
                          f"truncated ({exc})") from None
+    if not isinstance(a, np.ndarray):  # np.load hands back the raw bytes of a non-.npy member
+        raise ValueError(f"cannot read {os.fspath(path)}: member {name!r} is not a NumPy "
+                         "array")
+    return a
 
 
 def read_npz(path, key=None, prefer=("depth", "ao")) -> np.ndarray:
