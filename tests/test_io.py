@@ -930,3 +930,23 @@ def test_check_output_path(tmp_path):
         sio.check_output_path(tmp_path)
     with pytest.raises(IsADirectoryError):
         sio.atomic_write_text(tmp_path, "x")
+
+
+def test_npz_findings_of_the_fuzzer(tmp_path):
+    """Regressions from fuzzing: a member that is not a .npy (np.load hands back its
+    bytes), and a broken zip (np.load left its file open)."""
+    import warnings
+    import zipfile
+    p = tmp_path / "d.npz"
+    with zipfile.ZipFile(p, "w") as z:
+        z.writestr("depth.npy", b"not an array")
+    with pytest.raises(ValueError, match="member 'depth' is not a NumPy array"):
+        sio.read_image(p)
+    p.write_bytes(b"PK\x03\x04")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with pytest.raises(ValueError, match="d.npz"):
+            sio.read_image(p)
+        import gc
+        gc.collect()
+    assert not [w for w in caught if issubclass(w.category, ResourceWarning)]
