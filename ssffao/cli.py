@@ -82,7 +82,8 @@ class Output:
 
     def result(self, line: str, payload: dict) -> None:
         if self.as_json:
-            click.echo(json.dumps(_jsonable(payload)))
+            from .io.jsonfile import jsonable
+            click.echo(json.dumps(jsonable(payload)))
         elif not self.quiet:
             click.echo(line)
 
@@ -113,20 +114,6 @@ def _stderr_is_terminal() -> bool:
         return sys.stderr.isatty()
     except (AttributeError, ValueError):
         return False
-
-
-def _jsonable(v):
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, Path):
-        return str(v)
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
 
 
 def output_options(f):

@@ -13,7 +13,7 @@ import os
 
 from ._common import read_bytes
 
-__all__ = ["read_json", "loads"]
+__all__ = ["read_json", "loads", "jsonable"]
 
 
 class _DuplicateKey(ValueError):
@@ -65,3 +65,23 @@ def read_json(path, what: str = "JSON file"):
         return loads(text)
     except ValueError as exc:
         raise ValueError(f"{what} {spath}: {exc}") from None
+
+
+def jsonable(v):
+    """``v`` with NumPy scalars, tuples and paths turned into what :mod:`json` writes, and
+    non-finite floats into ``None`` (JSON has no NaN or infinity)."""
+    import math
+
+    import numpy as np
+
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, dict):
+        return {str(k): jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [jsonable(x) for x in v]
+    if isinstance(v, os.PathLike):
+        return os.fspath(v)
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v

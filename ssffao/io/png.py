@@ -34,12 +34,12 @@ a PNG without them is an error unless the caller passes ``encoding``, ``near`` a
 from __future__ import annotations
 
 import io as _io
-import math
 import os
 import warnings
 
 import numpy as np
 
+from .. import validation as V
 from ._common import as_image_array, ext, read_bytes
 from .atomic import atomic_write_bytes
 
@@ -177,13 +177,17 @@ def write_picture_png(path, image, *, bits: int = 8, text: dict | None = None) -
 
 
 def _float_param(name, value, where):
+    """A positive depth bound, given as a number or as the text a PNG stores."""
+    label = f"PNG depth {name}"
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise ValueError(f"{where}: {label} must be a number, got {value!r}") from None
     try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{where}: PNG depth {name} must be a number, got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{where}: PNG depth {name} must be finite and positive, got {v}")
-    return v
+        return V.positive(value, label)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: {exc}") from None
 
 
 def _check_near_far(encoding, near, far, where):
