@@ -210,8 +210,8 @@ def open_npz(path, what: str = "image"):
         try:
             z = np.load(f, allow_pickle=False)
         except Exception as exc:  # BadZipFile, ValueError, ...
-            raise ValueError(f"cannot read {what} {path}: malformed or truncated .npz file "
-                             f"({exc})") from None
+            raise ValueError(f"cannot read {what} {path}: not a valid .npz file (a damaged or "
+                             f"truncated zip archive: {exc})") from None
         with z:
             yield z
 
