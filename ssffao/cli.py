@@ -447,7 +447,7 @@ def render(mesh, scene, camera, eye, target, up, vfov, size, guard, radius, out,
     """Render MESH (several files concatenate) to a G-buffer .npz."""
     import time
     from .gbuffer import save_gbuffer
-    from .scenes.render import render_camera, render_gbuffer
+    from .scenes.render import render_gbuffer
     o = _output(quiet, no_progress, as_json)
     _check_outputs([("--out", out, (".npz",))], list(mesh) + [camera])
     if vfov is not None and not 0 < vfov < 180:
@@ -556,7 +556,7 @@ def reference(gbuffer, out, camera, depth_channel, background, normals_path, nor
     """Ray-traced reference AO of a G-buffer or depth image (screen-space, or object-space
     with --mesh)."""
     from .falloff import make_falloff
-    from .io import AO_EXTENSIONS, save_ao
+    from .io import AO_EXTENSIONS
     from .raytrace import object_space_reference, screen_space_reference
     o = _output(quiet, no_progress, as_json)
     _check_outputs([("--out", out, AO_EXTENSIONS), ("--png", png, (".png",))],

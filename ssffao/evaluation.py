@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .falloff import Falloff, make_falloff
+from .falloff import Falloff
 from .gbuffer import GBuffer, load_gbuffer, save_gbuffer
 from .io.atomic import atomic_write_bytes
 

@@ -950,3 +950,20 @@ def test_npz_findings_of_the_fuzzer(tmp_path):
         import gc
         gc.collect()
     assert not [w for w in caught if issubclass(w.category, ResourceWarning)]
+
+
+def test_signalling_nans_are_refused_without_warnings(tmp_path):
+    """A fuzzing finding: converting a float32 signalling NaN warns ('invalid value
+    encountered in cast') before the NaN check refuses it."""
+    import warnings
+    a = np.full((4, 6), 0.5, np.float32)
+    a.view(np.uint32)[1, 2] = 0x7F800001  # a signalling NaN
+    sio.write_pfm(tmp_path / "s.pfm", a)
+    sio.write_pfm(tmp_path / "n.pfm", np.dstack([a, a, a]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="NaN"):
+            sio.load_ao(tmp_path / "s.pfm")
+        with pytest.raises(ValueError, match="NaN"):
+            sio.gbuffer_from_depth_image(tmp_path / "s.pfm", camera=PerspectiveCamera(1, 1, 3, 2))
+        assert np.isnan(sio.read_normals(tmp_path / "n.pfm")[1, 2]).all()

@@ -105,7 +105,8 @@ def load_ao(path, *, channel: str | None = None) -> np.ndarray:
         else:
             raise ValueError(f"{where}: pass channel= (--channel NAME) to say which channel "
                              f"holds the AO (channels: {', '.join(sorted(chans))})")
-        a = a.astype(np.float64)
+        with np.errstate(invalid="ignore"):  # a signalling NaN is refused below, quietly
+            a = a.astype(np.float64)
     elif e == ".npz":
         a = read_npz(path, None, prefer=("ao",))
     elif e in AO_EXTENSIONS:
@@ -114,5 +115,6 @@ def load_ao(path, *, channel: str | None = None) -> np.ndarray:
         raise unsupported(path, AO_EXTENSIONS)
     if a.ndim == 3:
         a = _one_channel(a, list("RGB"), channel, where)
-    a = check_ao(a, where)
+    with np.errstate(invalid="ignore"):
+        a = check_ao(a, where)
     return np.clip(a, 0, 1).astype(np.float32)

@@ -95,10 +95,11 @@ def _single(a, where):
 def _widen(a):
     """float16 to float32 and integers to float64 (scikit-image's dtype policy), so no
     comparison or conversion overflows in half precision."""
-    if a.dtype == np.float16:
-        return a.astype(np.float32)
-    if a.dtype.kind in "iub":
-        return a.astype(np.float64)
+    with np.errstate(invalid="ignore"):  # signalling NaNs: refused by the depth checks
+        if a.dtype == np.float16:
+            return a.astype(np.float32)
+        if a.dtype.kind in "iub":
+            return a.astype(np.float64)
     return a
 
 
@@ -155,19 +156,21 @@ def read_normals(path, *, channel: str | None = None) -> np.ndarray:
                              f"triple (channels: {', '.join(sorted(chans))}); pass the layer "
                              "with channel= (--normals-channel, e.g. ViewLayer.Normal)")
         t = found[0]
-        return np.stack([chans[lower[c.lower()]] for c in t], -1).astype(np.float64)
-    if e == ".png":
+        a = np.stack([chans[lower[c.lower()]] for c in t], -1)
+    elif e == ".png":
         from .png import read_png
         codes, _, bits, colour = read_png(npath, what="normals PNG")
         if colour not in ("RGB", "RGBA"):
             raise ValueError(f"cannot read normals from {npath}: expected an RGB PNG, got "
                              f"{colour}")
         return 2 * codes[..., :3].astype(np.float64) / ((1 << bits) - 1) - 1
-    a = read_npz(npath, channel, prefer=("normals",)) if e == ".npz" else read_image(npath)
-    if a.ndim != 3 or a.shape[2] != 3 or a.dtype.kind != "f":
-        raise ValueError(f"normals {npath} must be a float (H, W, 3) image, got dtype "
-                         f"{a.dtype} shape {a.shape}")
-    return a.astype(np.float64)
+    else:
+        a = read_npz(npath, channel, prefer=("normals",)) if e == ".npz" else read_image(npath)
+        if a.ndim != 3 or a.shape[2] != 3 or a.dtype.kind != "f":
+            raise ValueError(f"normals {npath} must be a float (H, W, 3) image, got dtype "
+                             f"{a.dtype} shape {a.shape}")
+    with np.errstate(invalid="ignore"):  # signalling NaNs: the G-buffer refuses NaN normals
+        return a.astype(np.float64)
 
 
 def camera_spec(camera, *, gx=None, gy=None, size=None) -> dict:
@@ -236,6 +239,8 @@ def _build(depth, spec, *, normals, normals_space, background, notes, where):
         raise ValueError(f"{where} is {raw.shape[1]} x {raw.shape[0]} (W x H) but the camera "
                          f"describes a {size[0]} x {size[1]} buffer (guard band included)")
     kind, stored_bg, projection = spec["depth_kind"], spec["background"], spec["projection"]
+    if raw.dtype.kind == "f" and np.isnan(raw).any():  # before any comparison touches it
+        raise ValueError(f"{where} contains {int(np.isnan(raw).sum())} NaN values")
     try:
         if kind in ("linear", "ray_length"):
             d = raw

@@ -8,7 +8,6 @@ in view space, turned to face the camera (meshes are treated as double-sided).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
