@@ -959,11 +959,13 @@ def test_signalling_nans_are_refused_without_warnings(tmp_path):
     a = np.full((4, 6), 0.5, np.float32)
     a.view(np.uint32)[1, 2] = 0x7F800001  # a signalling NaN
     sio.write_pfm(tmp_path / "s.pfm", a)
+    sio.write_exr(tmp_path / "s.exr", a)  # OpenEXR keeps the NaN's bits
     sio.write_pfm(tmp_path / "n.pfm", np.dstack([a, a, a]))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        with pytest.raises(ValueError, match="NaN"):
-            sio.load_ao(tmp_path / "s.pfm")
+        for ext in (".pfm", ".exr"):
+            with pytest.raises(ValueError, match="NaN"):
+                sio.load_ao(tmp_path / f"s{ext}")
         with pytest.raises(ValueError, match="NaN"):
             sio.gbuffer_from_depth_image(tmp_path / "s.pfm", camera=PerspectiveCamera(1, 1, 3, 2))
         assert np.isnan(sio.read_normals(tmp_path / "n.pfm")[1, 2]).all()
