@@ -98,7 +98,7 @@ def _apply_guard(gbuffer: GBuffer, settings: Settings) -> GBuffer:
                    gbuffer.view_matrix, gbuffer.radius)
 
 
-def guard_band_note(gbuffer: GBuffer) -> str | None:
+def _guard_band_note(gbuffer: GBuffer) -> str | None:
     """Why ``gbuffer``'s guard band is too small for the error budget, or None."""
     h, w = gbuffer.inner_shape
     need = (round(GUARD_FRACTION * w), round(GUARD_FRACTION * h))
@@ -134,8 +134,7 @@ def _with_threads(threads, fn, *args, **kwargs):
         numba.set_num_threads(before)
 
 
-def as_gbuffer(image, *, camera=None, normals=None, normals_space: str = "view",
-               background="blender") -> GBuffer:
+def as_gbuffer(image, *, camera=None, normals=None, normals_space: str = "view") -> GBuffer:
     """``image`` as a :class:`GBuffer`: a G-buffer as it is, or a depth array with its
     ``camera`` (see :func:`compute_ao`)."""
     if isinstance(image, GBuffer):
@@ -151,11 +150,8 @@ def as_gbuffer(image, *, camera=None, normals=None, normals_space: str = "view",
         raise TypeError(f"a depth array needs camera= (a Camera, a camera JSON object or "
                         f"the path of a camera JSON file); got {type(image).__name__} without "
                         "one")
-    from .io.depth import BLENDER_BACKGROUND, gbuffer_from_depth
-    if isinstance(background, str) and background == "blender":
-        background = BLENDER_BACKGROUND
-    return gbuffer_from_depth(image, camera, normals=normals, normals_space=normals_space,
-                              background=background)
+    from .io.depth import gbuffer_from_depth
+    return gbuffer_from_depth(image, camera, normals=normals, normals_space=normals_space)
 
 
 def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
@@ -212,7 +208,7 @@ def _compute(image, *, camera, normals, method, settings, impl, progress, thread
     gbuffer = _apply_guard(gbuffer, settings)
     if settings.radius is None:
         settings = settings.replace(radius=default_radius(gbuffer))
-    note = guard_band_note(gbuffer)
+    note = _guard_band_note(gbuffer)
     if note:
         warnings.warn(note, GuardBandWarning, stacklevel=stacklevel)
     t0 = time.perf_counter()
