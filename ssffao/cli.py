@@ -528,7 +528,7 @@ def _render_from_camera_json(geometry, camera, size, guard, radius, progress, ou
 
 
 @main.command()
-@click.argument("gbuffer", type=click.Path())
+@click.argument("gbuffer", metavar="INPUT", type=click.Path())
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help=AO_OUT_HELP)
 @depth_input_options
 @click.option("--rays", type=click.IntRange(1), default=256, show_default=True,
@@ -561,6 +561,7 @@ def reference(gbuffer, out, camera, depth_channel, background, normals_path, nor
     o = _output(quiet, no_progress, as_json)
     _check_outputs([("--out", out, AO_EXTENSIONS), ("--png", png, (".png",))],
                    [gbuffer, camera, normals_path, *meshes])
+    _check_bits(bits, [out, png])
     g = _load_input(gbuffer, o, camera=camera, depth_channel=depth_channel,
                     background=background, normals_path=normals_path,
                     normals_channel=normals_channel, normals_space=normals_space)
@@ -684,7 +685,7 @@ def compare(ao, ref, gbuffer, camera, background, channel, flip_y, include_sky, 
 
 
 @main.command()
-@click.argument("gbuffer", type=click.Path())
+@click.argument("gbuffer", metavar="INPUT", type=click.Path())
 @click.option("--out", type=click.Path(dir_okay=False), required=True, help=AO_OUT_HELP)
 @depth_input_options
 @ao_options
@@ -698,7 +699,8 @@ def compare(ao, ref, gbuffer, camera, background, channel, flip_y, include_sky, 
 def ao(gbuffer, out, camera, depth_channel, background, normals_path, normals_channel,
        normals_space, method, directions, b0, views, lod, near_radius, far_only, falloff,
        radius, impl, png, bits, threads, show_stats, quiet, no_progress, as_json):
-    """Compute AO of a G-buffer (.npz) or of a depth image (any format) with --camera."""
+    """Compute AO of INPUT: a G-buffer (.npz), or a depth image (any format) with
+    --camera."""
     from .io import AO_EXTENSIONS
     o = _output(quiet, no_progress, as_json)
     _check_outputs([("--out", out, AO_EXTENSIONS), ("--png", png, (".png",))],
