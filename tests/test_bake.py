@@ -131,7 +131,7 @@ def test_interrupted_then_resumed_matches_uninterrupted(tmp_path, gbuffers, monk
     assert [r["status"] for r in rows] == ["ok"] * 6
 
     part = tmp_path / "part"
-    real = bk.compute_ao
+    real = bk.runner.compute_ao
     calls = []
 
     def interrupt_on_fourth(*args, **kw):
@@ -140,10 +140,10 @@ def test_interrupted_then_resumed_matches_uninterrupted(tmp_path, gbuffers, monk
             raise KeyboardInterrupt
         return real(*args, **kw)
 
-    monkeypatch.setattr(bk, "compute_ao", interrupt_on_fourth)
+    monkeypatch.setattr(bk.runner, "compute_ao", interrupt_on_fourth)
     with pytest.raises(KeyboardInterrupt):
         bk.bake([src], part, settings=SETTINGS, impl=impl, progress=False)
-    monkeypatch.setattr(bk, "compute_ao", real)
+    monkeypatch.setattr(bk.runner, "compute_ao", real)
     rows, _ = rows_by_frame(part)
     assert [r["status"] for r in rows] == ["ok"] * 3
     assert len(list(part.glob("*.npy"))) == 3
@@ -162,7 +162,7 @@ def test_cli_interrupted(tmp_path, gbuffers, monkeypatch):
     def interrupt(*args, **kw):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(bk, "compute_ao", interrupt)
+    monkeypatch.setattr(bk.runner, "compute_ao", interrupt)
     r = run_cli(src, "--out", tmp_path / "out", "--radius", 3.0, "--no-progress")
     assert r.exit_code == 130 and "--resume" in r.output
 

@@ -1,0 +1,106 @@
+"""Batch AO baking: many frames in, AO files and a manifest out; resumable, local or Dask.
+
+The package, in the order a batch flows through it:
+
+``frames``
+    :class:`Frame` and :func:`discover_frames`: inputs (G-buffers, depth images with a
+    camera JSON, folders, globs, meshes and scenes) become frames.
+``paths``
+    :func:`read_camera_path` and :func:`orbit_cameras`: the cameras of mesh frames.
+``outputs``
+    :func:`output_names` and the writing of a frame's files.
+``manifest``
+    :data:`ROW_FIELDS`, :func:`read_manifest`, :func:`settings_hash` and the resume rule.
+``runner``
+    :func:`run_frame` (one frame, the unit of work locally and on Dask) and
+    :func:`bake` (the batch).
+
+Inputs
+------
+:func:`discover_frames` turns the command line's inputs into frames, in a deterministic
+order with one name per frame (the file stem):
+
+* G-buffer ``.npz`` files (:func:`ssffao.gbuffer.load_gbuffer`);
+* depth images (``.npy``, ``.pfm``, ``.exr``, ``.png``) with a camera JSON
+  (:func:`ssffao.io.read_camera_json`): the one given as ``camera=``, else a
+  ``camera.json`` in the image's folder; converted by
+  :func:`ssffao.io.gbuffer_from_depth_image`;
+* folders (their G-buffers and depth images, not recursive, hidden files skipped) and
+  glob patterns, each expanded in sorted (lexicographic) order; the inputs keep the
+  order in which they are given; files inside the output folder are never picked up by
+  a folder or a glob;
+* a mesh: one or several mesh files (concatenated, as ``ssffao render`` does), or a
+  built-in scene ``scene:NAME`` (procedural: courtyard, terrain, boxes, canyon) or
+  ``shared:NAME`` (a real scene of the shared folder), seen along a camera path
+  (:mod:`ssffao.bake.paths`). Mesh frames are rendered
+  (:func:`ssffao.scenes.render.render_gbuffer`, inner ``size`` plus ``guard``) inside
+  the frame's task and named ``<stem>_0000``, ``<stem>_0001``, ... (the first mesh
+  file's stem, or the scene's name). For ``scene:`` and ``shared:`` scenes the orbit's
+  target, radius, height, start angle and field of view default to the scene's own
+  camera (so frame 0 is that camera), and without any camera path the scene is baked
+  once from its own camera.
+
+Outputs
+-------
+For each frame, in the output folder: ``<name>.npy`` (float32 visibility ``1 - A`` of the
+inner image; or ``<name>.exr``, one float32 channel ``Y``), ``<name>.png`` (8-bit preview)
+and ``<name>.json`` (the sidecar: the frame's manifest row, written after the outputs).
+Every file is written atomically (a temporary file in the same folder, flushed, then
+:func:`os.replace`), so a crash never leaves a half-written output under a final name.
+
+The manifest ``manifest.jsonl`` holds one JSON object per line, one per frame and run,
+appended (one ``write``, then flush and ``fsync``) by the driver as each frame finishes;
+a fresh run starts a new manifest, a resumed run appends to it. :data:`ROW_FIELDS`
+documents every field.
+
+Resume
+------
+With ``resume=True`` a frame is skipped (status ``"skipped"``) when
+
+1. its record -- the sidecar ``<name>.json``, or, when that is missing or unreadable, the
+   frame's last ``"ok"`` / ``"skipped"`` row in the manifest -- has the same
+   ``settings_hash`` as this run (:func:`settings_hash`: the AO settings, method and
+   implementation, whether the radius is per frame, and for mesh frames the mesh
+   sources, camera, size and guard band), and
+2. every output the record lists exists with the SHA-256 the record gives (so an output
+   rewritten by a later, interrupted run with other settings is not mistaken for a
+   finished one).
+
+The sidecar makes resume independent of the manifest (which may be lost, or belong to
+another run); the checksums make it independent of the order in which files were
+written. Inputs themselves are not hashed: after changing input files, bake again
+without ``resume``.
+
+Execution
+---------
+Locally (the default) frames run one after another, each using all cores through
+Numba. With ``client=`` (a :class:`distributed.Client`) or ``scheduler=`` (its address)
+every frame is one Dask task (:func:`run_frame`, ``pure=False``): workers read the inputs
+and write the outputs into the output folder themselves (shared storage: the same
+absolute paths must work on every worker) and return the row; the driver writes the
+manifest as tasks complete. Both run the same :func:`run_frame` on the same inputs, so
+outputs are identical byte for byte (given a deterministic AO implementation). ``dask``
+and ``distributed`` are optional: they are imported only for a client or scheduler.
+The local loop does not overlap I/O with compute: docs/baking.md says why.
+"""
+
+from .frames import Frame, discover_frames
+from .manifest import MANIFEST_NAME, ROW_FIELDS, read_manifest, settings_hash
+from .outputs import FORMATS, output_names
+from .paths import orbit_cameras, read_camera_path
+from .runner import bake, run_frame
+
+__all__ = [
+    "Frame",
+    "MANIFEST_NAME",
+    "FORMATS",
+    "ROW_FIELDS",
+    "discover_frames",
+    "read_camera_path",
+    "orbit_cameras",
+    "settings_hash",
+    "output_names",
+    "run_frame",
+    "bake",
+    "read_manifest",
+]

@@ -1,0 +1,355 @@
+"""The frames of a batch: what each one is, and how the inputs become frames."""
+
+from __future__ import annotations
+
+import glob
+import os
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from .paths import (DEFAULT_UP, _is_camera_path, _number, _read_json, _scene_defaults,
+                    _vec3, _vfov, orbit_cameras, read_camera_path)
+
+__all__ = ["Frame", "discover_frames", "GBUFFER_SUFFIXES", "DEPTH_SUFFIXES"]
+
+GBUFFER_SUFFIXES = (".npz",)
+DEPTH_SUFFIXES = (".npy", ".pfm", ".exr", ".png")
+
+
+# -- frames ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Frame:
+    """One frame of a batch: its name and how to load its G-buffer.
+
+    Small and picklable (paths and numbers only), so it travels to Dask workers; the
+    worker loads (or renders) the G-buffer itself.
+
+    Attributes
+    ----------
+    name : str
+        Frame name; the stem of every output file.
+    index : int
+        Position in the batch.
+    kind : {"gbuffer", "depth", "mesh"}
+    source : str
+        The input file (absolute path), or for mesh frames the mesh sources joined by
+        ``"+"``.
+    camera_json : str, optional
+        Depth frames: the camera JSON (absolute path).
+    mesh : tuple of str
+        Mesh frames: mesh files (absolute paths), or one ``"scene:NAME"`` /
+        ``"shared:NAME"``.
+    eye, target, up : tuple of 3 floats, optional
+        Mesh frames: the camera placement.
+    vfov_deg : float, optional
+        Mesh frames: vertical field of view of the inner image.
+    size : (int, int), optional
+        Mesh frames: inner image ``(width, height)``.
+    guard : float or (int, int), optional
+        Mesh frames: guard band, a fraction of the inner size or ``(gx, gy)`` pixels.
+    """
+
+    name: str
+    index: int
+    kind: str
+    source: str
+    camera_json: str | None = None
+    mesh: tuple = ()
+    eye: tuple | None = None
+    target: tuple | None = None
+    up: tuple = DEFAULT_UP
+    vfov_deg: float | None = None
+    size: tuple | None = None
+    guard: object = None
+
+    def load(self):
+        """The frame's :class:`~ssffao.gbuffer.GBuffer` (read, converted or rendered)."""
+        if self.kind == "gbuffer":
+            from ..gbuffer import load_gbuffer
+            return load_gbuffer(self.source)
+        if self.kind == "depth":
+            from ..io import gbuffer_from_depth_image
+            return gbuffer_from_depth_image(self.source, self.camera_json)
+        if self.kind == "mesh":
+            from ..scenes.render import render_gbuffer
+            mesh, radius = _load_mesh_source(_mesh_cache_key(self.mesh))
+            guard = tuple(self.guard) if isinstance(self.guard, (list, tuple)) else self.guard
+            return render_gbuffer(mesh, self.eye, self.target, vfov_deg=self.vfov_deg,
+                                  size=self.size, guard=guard, up=self.up, radius=radius)
+        raise ValueError(f"frame {self.name}: unknown kind {self.kind!r}")
+
+    def camera_record(self):
+        """The ``camera`` field of the frame's manifest rows."""
+        if self.kind == "depth":
+            return self.camera_json
+        if self.kind == "mesh":
+            return {"eye": list(self.eye), "target": list(self.target), "up": list(self.up),
+                    "vfov_deg": self.vfov_deg}
+        return None
+
+    def render_key(self) -> dict:
+        """What, besides the AO settings, determines this frame's outputs (mesh frames:
+        mesh sources, camera, size and guard band; nothing for file inputs)."""
+        if self.kind != "mesh":
+            return {}
+        guard = list(self.guard) if isinstance(self.guard, (list, tuple)) else self.guard
+        return {"mesh": [_mesh_label(m) for m in self.mesh], "eye": list(self.eye),
+                "target": list(self.target), "up": list(self.up), "vfov_deg": self.vfov_deg,
+                "size": list(self.size), "guard": guard}
+
+
+def _mesh_label(source: str) -> str:
+    """A mesh source as the hash sees it: scene names as is, files by their name (so a
+    moved output folder, or a mesh folder mounted elsewhere, still resumes)."""
+    return source if source.startswith(("scene:", "shared:")) else os.path.basename(source)
+
+
+def _mesh_cache_key(sources) -> tuple:
+    """``sources`` with each file's size and modification time, so the per-process mesh
+    cache notices a changed file."""
+    key = []
+    for s in sources:
+        if s.startswith(("scene:", "shared:")):
+            key.append((s, None, None))
+        else:
+            try:
+                st = os.stat(s)
+                key.append((s, st.st_size, st.st_mtime_ns))
+            except OSError:
+                key.append((s, None, None))  # load_mesh names the missing file
+    return tuple(key)
+
+
+@lru_cache(maxsize=4)
+def _load_mesh_source(key):
+    """``(mesh, suggested AO radius or None)`` of mesh sources; cached per process, so a
+    worker loads (or builds) a scene once for all its frames."""
+    sources = [k[0] for k in key]
+    if len(sources) == 1 and sources[0].startswith(("scene:", "shared:")):
+        spec = _scene_spec(sources[0])
+        return spec.mesh, spec.radius
+    from ..scenes.mesh import load_mesh
+    return load_mesh(sources), None
+
+
+@lru_cache(maxsize=4)
+def _scene_spec(source: str):
+    """The :class:`~ssffao.scenes.spec.SceneSpec` of ``scene:NAME`` / ``shared:NAME``
+    (cached per process)."""
+    kind, name = source.split(":", 1)
+    if kind == "scene":
+        from ..scenes.procedural import procedural_scene
+        return procedural_scene(name)
+    from ..scenes.mesh import shared_scene
+    return shared_scene(name)
+
+
+# -- discovery ------------------------------------------------------------------------
+
+def _has_magic(s: str) -> bool:
+    return any(ch in s for ch in "*?[")
+
+
+def _inside(path: Path, folder: Path | None) -> bool:
+    if folder is None:
+        return False
+    try:
+        path.resolve().relative_to(folder)
+        return True
+    except ValueError:
+        return False
+
+
+def _image_kind(path: Path):
+    ext = path.suffix.lower()
+    if ext in GBUFFER_SUFFIXES:
+        return "gbuffer"
+    if ext in DEPTH_SUFFIXES:
+        return "depth"
+    from ..scenes.mesh import MESH_SUFFIXES
+    if ext in MESH_SUFFIXES + (".hgt",):
+        return "mesh"
+    return None
+
+
+def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320, 180),
+                    guard=0.1, out_dir=None, view_defaults: dict | None = None) -> list[Frame]:
+    """The frames of a batch, in order (see the module docstring for the rules).
+
+    Parameters
+    ----------
+    inputs : iterable of str or os.PathLike
+        Files, folders, glob patterns, ``scene:NAME`` or ``shared:NAME``.
+    camera : str, os.PathLike, list or dict, optional
+        A camera JSON for depth images, or a camera path (list of cameras or
+        ``{"orbit": ...}``, a file or its content) for a mesh.
+    orbit : dict, optional
+        An orbit for a mesh (keys of :func:`orbit_cameras`); not with a camera path.
+    size : (int, int)
+        Mesh frames: inner image ``(width, height)``.
+    guard : float or (int, int)
+        Mesh frames: guard band, a fraction of the inner size per side or pixels.
+    out_dir : str or os.PathLike, optional
+        The output folder: folders and globs never yield files inside it.
+    view_defaults : dict, optional
+        ``vfov_deg`` and ``up`` for the cameras of a path or orbit that give none
+        (before the scene's own and the built-in 60 degrees and ``[0, 1, 0]``).
+
+    Returns
+    -------
+    list of Frame
+
+    Raises
+    ------
+    FileNotFoundError
+        A named input, or a glob, matches nothing.
+    ValueError
+        No inputs, duplicate frame names, a depth image without camera JSON, a mesh
+        without camera path, an invalid camera path, ...
+    """
+    out = Path(out_dir).resolve() if out_dir is not None else None
+    camera_json, path_obj = None, None
+    if camera is not None:
+        obj = camera if isinstance(camera, (list, dict)) else _read_json(camera, "camera JSON")
+        if _is_camera_path(obj):
+            path_obj = camera
+        elif isinstance(camera, (list, dict)):
+            raise ValueError("camera= as an object must be a camera path (a list of cameras "
+                             "or {\"orbit\": ...}); pass a camera JSON for depth images as a "
+                             "file")
+        else:
+            from ..io import read_camera_json
+            read_camera_json(camera)  # validate once, before any frame runs
+            camera_json = os.path.abspath(os.fspath(camera))
+    if path_obj is not None and orbit is not None:
+        raise ValueError("give either a camera path or orbit options, not both")
+
+    images, meshes, scenes = [], [], []
+
+    def add_file(p: Path, explicit: bool):
+        kind = _image_kind(p)
+        if kind is None:
+            if explicit:
+                raise ValueError(f"unsupported input {p} (G-buffers: .npz; depth images: "
+                                 f"{', '.join(DEPTH_SUFFIXES)}; meshes; camera JSON files go "
+                                 f"to camera=/--camera)")
+            return
+        if kind == "mesh":
+            if explicit:
+                meshes.append(os.path.abspath(p))
+            return  # folders and globs hold frames, not mesh parts
+        if not explicit and _inside(p, out):
+            return
+        images.append((kind, Path(os.path.abspath(p))))
+
+    def add_folder(d: Path):
+        for p in sorted(d.iterdir()):
+            if p.name.startswith(".") or not p.is_file():
+                continue
+            add_file(p, explicit=False)
+
+    for item in inputs:
+        s = os.fspath(item)
+        if s.startswith(("scene:", "shared:")) and not os.path.exists(s):
+            scenes.append(s)
+            continue
+        p = Path(s)
+        if p.is_dir():
+            if out is not None and p.resolve() == out:
+                raise ValueError(f"input folder {p} is the output folder")
+            add_folder(p)
+        elif p.exists():
+            add_file(p, explicit=True)
+        elif _has_magic(s):
+            matches = sorted(glob.glob(s))
+            if not matches:
+                raise FileNotFoundError(f"no files match {s!r}")
+            for m in matches:
+                mp = Path(m)
+                if mp.is_dir():
+                    if not _inside(mp, out):
+                        add_folder(mp)
+                elif not mp.name.startswith("."):
+                    add_file(mp, explicit=False)
+        else:
+            raise FileNotFoundError(f"input not found: {s}")
+
+    frames: list[Frame] = []
+    for kind, p in images:
+        cam = None
+        if kind == "depth":
+            cam = camera_json
+            if cam is None and (p.parent / "camera.json").is_file():
+                cam = str(p.parent / "camera.json")
+            if cam is None:
+                raise ValueError(f"depth image {p} needs a camera JSON: pass camera= "
+                                 "(--camera CAM.json) or put a camera.json beside it")
+        frames.append(Frame(name=p.stem, index=len(frames), kind=kind, source=str(p),
+                            camera_json=cam))
+
+    if meshes and scenes or len(scenes) > 1:
+        raise ValueError("give one mesh per batch: mesh files (they concatenate) or one "
+                         "scene:NAME / shared:NAME")
+    if meshes or scenes:
+        frames.extend(_mesh_frames(tuple(meshes or scenes), path_obj, orbit, size, guard,
+                                   view_defaults or {}, start=len(frames)))
+    elif path_obj is not None or orbit is not None:
+        raise ValueError("a camera path or orbit needs a mesh input (mesh files, scene:NAME "
+                         "or shared:NAME)")
+
+    if not frames:
+        raise ValueError("no frames: the inputs hold no G-buffers, depth images or meshes")
+    seen = {}
+    for f in frames:
+        if f.name in seen:
+            raise ValueError(f"two inputs give the frame name {f.name!r}: {seen[f.name]} and "
+                             f"{f.source} (frame names are file stems and must be unique)")
+        seen[f.name] = f.source
+    return frames
+
+
+def _mesh_frames(sources, path_obj, orbit, size, guard, view_defaults, *, start):
+    scene = sources[0] if sources[0].startswith(("scene:", "shared:")) else None
+    defaults = _scene_defaults(_scene_spec(scene)) if scene else {}
+    unknown = sorted(set(view_defaults) - {"vfov_deg", "up"})
+    if unknown:
+        raise ValueError(f"view_defaults: unknown key(s) {', '.join(unknown)} (known: "
+                         "vfov_deg, up)")
+    defaults.update(view_defaults)
+    if path_obj is not None:
+        cams = read_camera_path(path_obj, defaults=defaults)
+    elif orbit is not None:
+        cams = orbit_cameras(orbit, defaults=defaults)
+    elif scene is not None:
+        spec = _scene_spec(scene)
+        cams = [{"eye": tuple(spec.eye), "target": tuple(spec.target),
+                 "up": _vec3(defaults["up"], "up"),
+                 "vfov_deg": _vfov(defaults["vfov_deg"], "vfov_deg")}]
+    else:
+        raise ValueError("a mesh needs a camera path (camera=, --camera PATH.json) or an "
+                         "orbit (--orbit-frames ...)")
+    try:
+        width, height = (int(v) for v in size)
+    except (TypeError, ValueError):
+        raise ValueError(f"size must be (width, height), got {size!r}") from None
+    if width < 2 or height < 2:
+        raise ValueError(f"size must be at least 2 x 2, got {size!r}")
+    if isinstance(guard, (list, tuple)):
+        guard = tuple(int(g) for g in guard)
+        if len(guard) != 2 or min(guard) < 0:
+            raise ValueError(f"guard must be a fraction or (gx, gy) >= 0, got {guard!r}")
+    else:
+        guard = _number(guard, "guard", lo=0.0)
+        if guard > 1:
+            raise ValueError(f"guard fraction must be at most 1, got {guard}")
+    stem = scene.split(":", 1)[1] if scene else Path(sources[0]).stem
+    digits = max(4, len(str(len(cams) - 1)))
+    return [Frame(name=f"{stem}_{i:0{digits}d}", index=start + i, kind="mesh",
+                  source="+".join(sources), mesh=tuple(sources), eye=c["eye"],
+                  target=c["target"], up=c["up"], vfov_deg=c["vfov_deg"],
+                  size=(width, height), guard=guard)
+            for i, c in enumerate(cams)]
+
+

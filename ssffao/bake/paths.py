@@ -1,0 +1,195 @@
+"""Camera paths and orbits of mesh frames.
+
+A camera path is a JSON list of cameras, each
+``{"eye": [x, y, z], "target": [x, y, z], "up"?: [x, y, z], "vfov_deg"?: v}``
+(``up`` defaults to ``[0, 1, 0]``, ``vfov_deg`` to the scene's or 60), or an orbit
+``{"orbit": {"target": [..], "radius": r, "height": h, "frames": n, "vfov_deg"?: v,
+"start_deg"?: a, "up"?: [..]}}``: frame ``i`` looks at ``target`` from
+``target + (r cos t, h, r sin t)``, ``t = a + 360 i / n`` degrees.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+
+__all__ = ["read_camera_path", "orbit_cameras", "DEFAULT_VFOV", "DEFAULT_UP"]
+
+DEFAULT_VFOV = 60.0
+DEFAULT_UP = (0.0, 1.0, 0.0)
+
+
+# -- camera paths ---------------------------------------------------------------------
+
+def _vec3(value, what):
+    try:
+        a = [float(x) for x in value]
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a list of 3 numbers, got {value!r}") from None
+    if len(a) != 3 or not all(math.isfinite(x) for x in a):
+        raise ValueError(f"{what} must be 3 finite numbers, got {value!r}")
+    return tuple(a)
+
+
+def _number(value, what, *, lo=None, hi=None, lo_open=False, integer=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{what} must be a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{what} must be finite, got {value!r}")
+    if integer:
+        if v != int(v):
+            raise ValueError(f"{what} must be an integer, got {value!r}")
+        v = int(v)
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise ValueError(f"{what} must be {'>' if lo_open else '>='} {lo}, got {value!r}")
+    if hi is not None and not v < hi:
+        raise ValueError(f"{what} must be below {hi}, got {value!r}")
+    return v
+
+
+def _vfov(value, what):
+    return _number(value, what, lo=0.0, hi=180.0, lo_open=True)
+
+
+_CAMERA_KEYS = ("eye", "target", "up", "vfov_deg")
+_ORBIT_KEYS = ("target", "radius", "height", "frames", "vfov_deg", "start_deg", "up")
+
+
+def _check_keys(obj: dict, known, what: str):
+    """Unknown keys of a camera or orbit object are an error (``_``-prefixed ones are
+    comments)."""
+    unknown = sorted(k for k in obj if k not in known and not k.startswith("_"))
+    if unknown:
+        raise ValueError(f"{what}: unknown key(s) {', '.join(map(repr, unknown))} "
+                         f"(known: {', '.join(known)})")
+
+
+def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
+    """Cameras of an orbit around a target.
+
+    Parameters
+    ----------
+    orbit : dict
+        ``frames`` (n >= 1), ``target`` (3 numbers), ``radius`` (> 0), optional
+        ``height`` (0), ``vfov_deg`` (60), ``start_deg`` (0) and ``up`` ([0, 1, 0]).
+        Frame ``i`` looks at the target from ``target + (r cos t, h, r sin t)`` with
+        ``t = start_deg + 360 i / n`` degrees.
+    defaults : dict, optional
+        Values for keys ``orbit`` leaves out (or sets to ``None``), e.g. from a scene's
+        own camera.
+
+    Returns
+    -------
+    list of dict
+        ``{"eye", "target", "up", "vfov_deg"}`` per frame.
+    """
+    if not isinstance(orbit, dict):
+        raise ValueError(f"orbit must be a JSON object, got {type(orbit).__name__}")
+    _check_keys(orbit, _ORBIT_KEYS, "orbit")
+    o = dict(defaults or {})
+    o.update({k: v for k, v in orbit.items() if v is not None})
+    for key in ("frames", "target", "radius"):
+        if key not in o:
+            raise ValueError(f"orbit: missing {key!r}")
+    n = _number(o["frames"], "orbit 'frames'", lo=1, integer=True)
+    target = _vec3(o["target"], "orbit 'target'")
+    radius = _number(o["radius"], "orbit 'radius'", lo=0.0, lo_open=True)
+    height = _number(o.get("height", 0.0), "orbit 'height'")
+    vfov = _vfov(o.get("vfov_deg", DEFAULT_VFOV), "orbit 'vfov_deg'")
+    start = _number(o.get("start_deg", 0.0), "orbit 'start_deg'")
+    up = _vec3(o.get("up", DEFAULT_UP), "orbit 'up'")
+    cams = []
+    for i in range(n):
+        t = math.radians(start + 360.0 * i / n)
+        eye = (target[0] + radius * math.cos(t), target[1] + height,
+               target[2] + radius * math.sin(t))
+        cams.append({"eye": eye, "target": target, "up": up, "vfov_deg": vfov})
+    return cams
+
+
+def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]:
+    """Cameras of a camera path: a JSON list of cameras or an ``{"orbit": {...}}``.
+
+    Parameters
+    ----------
+    path_or_obj : str, os.PathLike, list or dict
+        A JSON file, or its parsed content.
+    defaults : dict, optional
+        ``vfov_deg`` (and for an orbit: any orbit key) to use where the path gives none.
+
+    Returns
+    -------
+    list of dict
+        ``{"eye", "target", "up", "vfov_deg"}`` per frame.
+
+    Raises
+    ------
+    ValueError
+        A malformed path; the message names the file, the camera and the key.
+    """
+    where = "camera path"
+    obj = path_or_obj
+    if isinstance(path_or_obj, (str, os.PathLike)):
+        where = f"camera path {os.fspath(path_or_obj)}"
+        obj = _read_json(path_or_obj, "camera path")
+    defaults = dict(defaults or {})
+    try:
+        if isinstance(obj, dict):
+            if "orbit" not in obj:
+                raise ValueError("a camera path is a list of cameras or {\"orbit\": {...}}")
+            extra = sorted(k for k in obj if k != "orbit" and not k.startswith("_"))
+            if extra:
+                raise ValueError(f"unknown key(s) {', '.join(map(repr, extra))} beside 'orbit'")
+            return orbit_cameras(obj["orbit"], defaults=defaults)
+        if not isinstance(obj, list) or not obj:
+            raise ValueError("a camera path is a non-empty list of cameras or "
+                             "{\"orbit\": {...}}")
+        cams = []
+        for i, c in enumerate(obj):
+            if not isinstance(c, dict):
+                raise ValueError(f"camera {i} must be an object, got {type(c).__name__}")
+            _check_keys(c, _CAMERA_KEYS, f"camera {i}")
+            for key in ("eye", "target"):
+                if key not in c:
+                    raise ValueError(f"camera {i}: missing {key!r}")
+            cam = {"eye": _vec3(c["eye"], f"camera {i} 'eye'"),
+                   "target": _vec3(c["target"], f"camera {i} 'target'"),
+                   "up": _vec3(c.get("up", defaults.get("up", DEFAULT_UP)), f"camera {i} 'up'"),
+                   "vfov_deg": _vfov(c.get("vfov_deg", defaults.get("vfov_deg", DEFAULT_VFOV)),
+                                     f"camera {i} 'vfov_deg'")}
+            if cam["eye"] == cam["target"]:
+                raise ValueError(f"camera {i}: eye and target must differ")
+            cams.append(cam)
+        return cams
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _read_json(path, what):
+    spath = os.fspath(path)
+    try:
+        with open(spath, encoding="utf-8") as f:
+            return json.load(f)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{what} not found: {spath}") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"cannot read {what} {spath}: {exc}") from None
+
+
+def _is_camera_path(obj) -> bool:
+    return isinstance(obj, list) or (isinstance(obj, dict) and "orbit" in obj)
+
+
+def _scene_defaults(spec) -> dict:
+    """Orbit and path defaults from a scene's own camera (so orbit frame 0 is it)."""
+    eye, target = np.asarray(spec.eye, float), np.asarray(spec.target, float)
+    dx, dz = eye[0] - target[0], eye[2] - target[2]
+    return {"target": tuple(target), "radius": float(math.hypot(dx, dz)) or 1.0,
+            "height": float(eye[1] - target[1]),
+            "start_deg": float(math.degrees(math.atan2(dz, dx))),
+            "vfov_deg": float(spec.vfov_deg), "up": tuple(spec.up)}
+
