@@ -12,7 +12,20 @@ import click
 # command replaces it at the end of the module.
 bake = click.Command("bake", help="(loading)")
 
+from .bake.methods import BAKE_METHODS, DEFAULT_RAYS, OBJECT_SPACE  # noqa: E402
 from .cli import SsffaoError, _size, _triple, ao_options, main  # noqa: E402
+
+
+def _bake_ao_options(f):
+    """The AO options of ``ssffao ao``, with ``--method`` offering the object-space tracer
+    too."""
+    f = ao_options(f)
+    for p in f.__click_params__:
+        if p.name == "method":
+            p.type = click.Choice(BAKE_METHODS)
+            p.help = (f"AO method; {OBJECT_SPACE!r} (mesh inputs only) ray traces the mesh "
+                      "itself, with --rays rays per pixel.")
+    return f
 
 
 def _bake_settings(directions, b0, views, lod, near_radius, far_only, falloff, radius):
@@ -72,12 +85,18 @@ def _orbit(frames, radius, height, start, target, up, vfov):
 @click.option("--format", "fmt", type=click.Choice(["npy", "exr"]), default="npy",
               show_default=True, help="Format of the float AO files.")
 @click.option("--threads", type=click.IntRange(1), default=None,
-              help="Numba threads per frame (default: all cores).")
+              help="Numba threads per frame (default: all cores); tracing processes per "
+                   "frame with --method object-space.")
+@click.option("--rays", type=click.IntRange(1), default=None,
+              help=f"Rays per pixel of --method object-space (default {DEFAULT_RAYS}).")
+@click.option("--seed", type=click.IntRange(0), default=None,
+              help="Seed of the rays of --method object-space (default 0).")
 @click.option("--progress/--no-progress", default=True, show_default=True)
-@ao_options
+@_bake_ao_options
 def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
-         orbit_height, orbit_start, target, up, vfov, size, guard, fmt, threads, progress,
-         method, directions, b0, views, lod, near_radius, far_only, falloff, radius, impl):
+         orbit_height, orbit_start, target, up, vfov, size, guard, fmt, threads, rays, seed,
+         progress, method, directions, b0, views, lod, near_radius, far_only, falloff, radius,
+         impl):
     """Bake AO for many frames: G-buffer .npz files, depth images with a camera JSON,
     folders and globs of them, or a mesh (files, scene:NAME or shared:NAME) along a
     camera path or orbit.
@@ -86,6 +105,10 @@ def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
     has its error).
     """
     from . import bake as bk
+    if method != OBJECT_SPACE:
+        given = [k for k, v in (("--rays", rays), ("--seed", seed)) if v is not None]
+        if given:
+            raise click.UsageError(f"{', '.join(given)} need --method {OBJECT_SPACE}")
     settings = _bake_settings(directions, b0, views, lod, near_radius, far_only, falloff,
                               radius)
     orbit = _orbit(orbit_frames, orbit_radius, orbit_height, orbit_start, target, up, vfov)
@@ -101,12 +124,14 @@ def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
         rows = bk.bake(inputs, out_dir, settings=settings, method=method, impl=impl,
                        resume=resume, scheduler=scheduler, progress=progress, camera=camera,
                        orbit=orbit, view_defaults=view_defaults, size=size, guard=guard,
-                       fmt=fmt, auto_radius=radius is None, threads=threads)
+                       fmt=fmt, auto_radius=radius is None, threads=threads,
+                       rays=DEFAULT_RAYS if rays is None else rays,
+                       seed=0 if seed is None else seed)
     except KeyboardInterrupt:
         click.echo(f"interrupted; finished frames are in {out_dir}/{bk.MANIFEST_NAME}: "
                    "rerun with --resume to go on", err=True)
         raise SystemExit(130) from None
-    except (ValueError, TypeError, OSError, ImportError) as exc:
+    except (ValueError, TypeError, OSError, ImportError, bk.FolderInUseError) as exc:
         raise SsffaoError(str(exc)) from None
     elapsed = time.perf_counter() - t0
     counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "skipped", "failed")}

@@ -6,16 +6,11 @@ import sys
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from ssffao import Settings
+from bakekit import (SETTINGS, SIZE, GUARD, npy_bytes, orbit_gbuffers, rows_by_frame, run_cli,
+                     write_gbuffers)
 from ssffao import bake as bk
-from ssffao.cli import main
-from ssffao.gbuffer import save_gbuffer
 from ssffao.io import load_ao, read_ao_png, write_camera_json, write_pfm
-
-SIZE, GUARD = (32, 18), (4, 2)
-SETTINGS = Settings(directions=8, radius=3.0)
 
 # Byte-identity checks run on the NumPy reference and on the fast path (both deterministic).
 IMPLS = ["reference", "fast"]
@@ -34,30 +29,7 @@ def one_numba_thread():
 
 @pytest.fixture(scope="module")
 def gbuffers():
-    """Tiny G-buffers of the courtyard along an orbit (rendered once)."""
-    frames = bk.discover_frames(["scene:courtyard"], orbit={"frames": 50}, size=SIZE,
-                                guard=GUARD)
-    return [f.load() for f in frames]
-
-
-def write_gbuffers(folder, gbuffers, n, prefix="f"):
-    folder.mkdir(parents=True, exist_ok=True)
-    for i, g in enumerate(gbuffers[:n]):
-        save_gbuffer(folder / f"{prefix}_{i:03d}.npz", g)
-    return folder
-
-
-def run_cli(*args):
-    return CliRunner().invoke(main, ["bake", *map(str, args)], catch_exceptions=False)
-
-
-def rows_by_frame(out):
-    rows = bk.read_manifest(out / bk.MANIFEST_NAME)
-    return rows, {r["frame"]: r for r in rows}
-
-
-def npy_bytes(out):
-    return {p.name: p.read_bytes() for p in sorted(out.glob("*.npy"))}
+    return orbit_gbuffers()
 
 
 # -- failures ---------------------------------------------------------------------------
@@ -131,7 +103,7 @@ def test_interrupted_then_resumed_matches_uninterrupted(tmp_path, gbuffers, monk
     assert [r["status"] for r in rows] == ["ok"] * 6
 
     part = tmp_path / "part"
-    real = bk.runner.compute_ao
+    real = bk.methods.compute_ao
     calls = []
 
     def interrupt_on_fourth(*args, **kw):
@@ -140,10 +112,10 @@ def test_interrupted_then_resumed_matches_uninterrupted(tmp_path, gbuffers, monk
             raise KeyboardInterrupt
         return real(*args, **kw)
 
-    monkeypatch.setattr(bk.runner, "compute_ao", interrupt_on_fourth)
+    monkeypatch.setattr(bk.methods, "compute_ao", interrupt_on_fourth)
     with pytest.raises(KeyboardInterrupt):
         bk.bake([src], part, settings=SETTINGS, impl=impl, progress=False)
-    monkeypatch.setattr(bk.runner, "compute_ao", real)
+    monkeypatch.setattr(bk.methods, "compute_ao", real)
     rows, _ = rows_by_frame(part)
     assert [r["status"] for r in rows] == ["ok"] * 3
     assert len(list(part.glob("*.npy"))) == 3
@@ -162,7 +134,7 @@ def test_cli_interrupted(tmp_path, gbuffers, monkeypatch):
     def interrupt(*args, **kw):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(bk.runner, "compute_ao", interrupt)
+    monkeypatch.setattr(bk.methods, "compute_ao", interrupt)
     r = run_cli(src, "--out", tmp_path / "out", "--radius", 3.0, "--no-progress")
     assert r.exit_code == 130 and "--resume" in r.output
 

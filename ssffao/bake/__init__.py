@@ -85,7 +85,9 @@ The local loop does not overlap I/O with compute: docs/baking.md says why.
 """
 
 from .frames import Frame, discover_frames
+from .lock import FolderInUseError
 from .manifest import MANIFEST_NAME, ROW_FIELDS, read_manifest, settings_hash
+from .methods import BAKE_METHODS
 from .outputs import FORMATS, output_names
 from .paths import orbit_cameras, read_camera_path
 from .runner import bake, run_frame
@@ -103,4 +105,6 @@ __all__ = [
     "run_frame",
     "bake",
     "read_manifest",
+    "BAKE_METHODS",
+    "FolderInUseError",
 ]

@@ -8,8 +8,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from .paths import (DEFAULT_UP, _is_camera_path, _number, _read_json, _scene_defaults,
-                    _vec3, _vfov, orbit_cameras, read_camera_path)
+from .paths import (DEFAULT_UP, ORBIT_PLACEMENT, _free_orbit, _is_camera_path, _number,
+                    _orbit_of, _read_json, _scene_defaults, _vec3, _vfov, orbit_cameras,
+                    read_camera_path)
 
 __all__ = ["Frame", "discover_frames", "GBUFFER_SUFFIXES", "DEPTH_SUFFIXES"]
 
@@ -74,11 +75,18 @@ class Frame:
             return gbuffer_from_depth_image(self.source, self.camera_json)
         if self.kind == "mesh":
             from ..scenes.render import render_gbuffer
-            mesh, radius = _load_mesh_source(_mesh_cache_key(self.mesh))
+            mesh, radius = self.mesh_source()
             guard = tuple(self.guard) if isinstance(self.guard, (list, tuple)) else self.guard
             return render_gbuffer(mesh, self.eye, self.target, vfov_deg=self.vfov_deg,
                                   size=self.size, guard=guard, up=self.up, radius=radius)
         raise ValueError(f"frame {self.name}: unknown kind {self.kind!r}")
+
+    def mesh_source(self):
+        """Mesh frames: ``(world-space mesh, the scene's AO radius or None)``, loaded once
+        per process."""
+        if self.kind != "mesh":
+            raise ValueError(f"frame {self.name} is a {self.kind} frame, not a mesh frame")
+        return _load_mesh_source(_mesh_cache_key(self.mesh))
 
     def camera_record(self):
         """The ``camera`` field of the frame's manifest rows."""
@@ -312,7 +320,13 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
 
 def _mesh_frames(sources, path_obj, orbit, size, guard, view_defaults, *, start):
     scene = sources[0] if sources[0].startswith(("scene:", "shared:")) else None
-    defaults = _scene_defaults(_scene_spec(scene)) if scene else {}
+    defaults = {}
+    if scene:
+        spec = _scene_spec(scene)
+        defaults = _scene_defaults(spec)
+        given = orbit if orbit is not None else _orbit_of(path_obj)
+        if isinstance(given, dict) and all(given.get(k) is None for k in ORBIT_PLACEMENT):
+            defaults = _free_orbit(spec.mesh, spec.eye, defaults)
     unknown = sorted(set(view_defaults) - {"vfov_deg", "up"})
     if unknown:
         raise ValueError(f"view_defaults: unknown key(s) {', '.join(unknown)} (known: "

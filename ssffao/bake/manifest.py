@@ -16,7 +16,8 @@ import numpy as np
 from .. import __version__
 from ..settings import Settings
 from .frames import Frame
-from .outputs import _sha256, output_names
+from .methods import DEFAULT_RAYS, OBJECT_SPACE, _falloff_key, _used, _with_radius
+from .outputs import _file_sha256, output_names
 
 __all__ = ["MANIFEST_NAME", "ROW_FIELDS", "settings_hash", "read_manifest"]
 
@@ -60,16 +61,24 @@ ROW_FIELDS = {
 
 
 def settings_hash(frame: Frame, settings: Settings, method: str = "ssffao",
-                  impl: str = "fast", *, auto_radius: bool = False) -> str:
+                  impl: str = "fast", *, auto_radius: bool = False,
+                  rays: int = DEFAULT_RAYS, seed: int = 0) -> str:
     """Hash of everything a frame's outputs depend on besides its input file.
 
-    ``settings.digest(method, impl)`` (with the radius left out when ``auto_radius``:
-    then it is a function of the input), ``auto_radius`` itself, and
-    :meth:`Frame.render_key` (mesh frames: mesh, camera, size, guard band).
+    For the screen-space methods ``settings.digest(method, impl)``; for
+    ``"object-space"`` the tracer's ``rays`` and ``seed`` (its other settings are the
+    falloff's). Then, for every method: the falloff as it acts (kind, radius, support, a
+    user function's table), with the radius left out when ``auto_radius`` (then it is a
+    function of the input), ``auto_radius`` itself, and :meth:`Frame.render_key` (mesh
+    frames: mesh, camera, size, guard band).
     """
-    base = settings.replace(radius=1.0) if auto_radius else settings
-    d = {"ao": base.digest(method, impl), "auto_radius": bool(auto_radius),
-         "render": frame.render_key()}
+    base = _with_radius(settings, 1.0) if auto_radius else _used(settings)
+    if method == OBJECT_SPACE:
+        d = {"trace": {"rays": int(rays), "seed": int(seed)}}
+    else:
+        d = {"ao": base.digest(method, impl)}
+    d.update(method=method, falloff=_falloff_key(base), auto_radius=bool(auto_radius),
+             render=frame.render_key())
     return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -126,26 +135,41 @@ def read_manifest(path) -> list[dict]:
 
 
 class _Manifest:
-    """Appends rows to ``manifest.jsonl``: one ``write`` per row, then ``fsync``."""
+    """Appends rows to ``manifest.jsonl``: one ``write`` per row, then ``fsync``.
+
+    A fresh manifest replaces the old one; an appended one first ends a torn last line
+    (a row cut short by a crash), which would otherwise swallow the first new row.
+    """
 
     def __init__(self, path: Path, *, append: bool):
-        flags = os.O_WRONLY | os.O_CREAT | os.O_APPEND | (0 if append else os.O_TRUNC)
+        flags = os.O_RDWR | os.O_CREAT | os.O_APPEND | (0 if append else os.O_TRUNC)
         self.fd = os.open(path, flags, 0o666)
+        size = os.fstat(self.fd).st_size
+        if size and os.pread(self.fd, 1, size - 1) != b"\n":
+            self._write(b"\n")
 
-    def write(self, row: dict) -> None:
-        data = (json.dumps(row) + "\n").encode("utf-8")
+    def _write(self, data: bytes) -> None:
         while data:
             n = os.write(self.fd, data)
             data = data[n:]
         os.fsync(self.fd)
+
+    def write(self, row: dict) -> None:
+        self._write((json.dumps(row) + "\n").encode("utf-8"))
 
     def close(self):
         os.close(self.fd)
 
 
 def _finished_record(frame, key, fmt, out_dir: Path, manifest_rows):
-    """The record proving ``frame`` is done with hash ``key``, or None (resume rule)."""
+    """The record proving ``frame`` is done with hash ``key``, or None (resume rule).
+
+    A frame whose last manifest row is a failure is not done, whatever its sidecar says.
+    """
     names = output_names(frame.name, fmt)
+    mine = [r for r in manifest_rows if r.get("frame") == frame.name]
+    if mine and mine[-1].get("status") == "failed":
+        return None
     record = None
     with contextlib.suppress(OSError, ValueError):
         with open(out_dir / names["sidecar"], encoding="utf-8") as f:
@@ -153,8 +177,8 @@ def _finished_record(frame, key, fmt, out_dir: Path, manifest_rows):
         if not isinstance(record, dict):
             record = None
     if record is None:
-        for row in reversed(manifest_rows):
-            if row.get("frame") == frame.name and row.get("status") in ("ok", "skipped"):
+        for row in reversed(mine):
+            if row.get("status") in ("ok", "skipped"):
                 record = row
                 break
     if record is None or record.get("settings_hash") != key:
@@ -167,7 +191,7 @@ def _finished_record(frame, key, fmt, out_dir: Path, manifest_rows):
     for k, name in outputs.items():
         p = out_dir / name
         try:
-            if not p.is_file() or _sha256(p) != sums.get(k):
+            if not p.is_file() or _file_sha256(p) != sums.get(k):
                 return None
         except OSError:
             return None

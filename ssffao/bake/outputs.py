@@ -1,10 +1,19 @@
-"""The output files of a frame: names, atomic writes and checksums."""
+"""The output files of a frame: names, atomic writes with their checksums, and cleaning.
+
+Every frame ``name`` owns these files in the output folder: ``<name>.npy`` or
+``<name>.exr`` (the float AO, one of :data:`FORMATS`), ``<name>.png`` (the preview) and
+``<name>.json`` (the sidecar, its record). After a frame finishes, the folder holds
+exactly the files its record lists (an AO file of the other format is removed); after it
+fails, none of them (the record and the outputs of an earlier run are removed, so that
+nothing in the folder claims a result this run could not confirm).
+"""
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -12,27 +21,10 @@ __all__ = ["FORMATS", "output_names"]
 
 FORMATS = ("npy", "exr")
 
-
-def _sha256(path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path``, fsync it, rename it over."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(tmp)
+# The temporary files of atomic writes: ``.<final name>.<random>.tmp`` (ssffao.io) and
+# ``.<final name>.<random>.tmp.<ext>`` (:func:`_write_hashed`, whose writers choose the
+# format by the extension).
+_TEMP_RE = re.compile(r"^\..+\.tmp(\.[A-Za-z0-9]+)?$")
 
 
 def output_names(name: str, fmt: str = "npy") -> dict:
@@ -40,13 +32,94 @@ def output_names(name: str, fmt: str = "npy") -> dict:
     return {"ao": f"{name}.{fmt}", "preview": f"{name}.png", "sidecar": f"{name}.json"}
 
 
-def _write_outputs(out_dir: Path, name: str, fmt: str, visibility, row: dict) -> None:
-    """Write the float AO and the preview; fill ``row``'s ``outputs`` and ``sha256``."""
+def _all_names(name: str) -> list[str]:
+    """Every file frame ``name`` may own, in any format."""
+    return sorted({n for fmt in FORMATS for n in output_names(name, fmt).values()})
+
+
+def _file_sha256(path) -> str:
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
+
+
+def _write_hashed(path: Path, write) -> str:
+    """Write ``path`` atomically with ``write(tmp)`` and return the SHA-256 of what was
+    written.
+
+    ``write`` (one of :mod:`ssffao.io`'s writers, which pick the format by the extension
+    and write atomically themselves) fills a temporary file of a random name beside
+    ``path``; its bytes are hashed before that file is renamed over ``path``. So the
+    checksum is of this call's own bytes, whoever else writes ``path`` meanwhile.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:100]}.",
+                               suffix=f".tmp{path.suffix}")
+    os.close(fd)
+    try:
+        write(tmp)
+        digest = _file_sha256(tmp)
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(tmp)
+    return digest
+
+
+def _write_outputs(out_dir: Path, name: str, fmt: str, visibility) -> tuple[dict, dict]:
+    """Write the float AO and the preview: ``(outputs, sha256)`` for the frame's row."""
     from ..io import save_ao, write_ao_png
     names = output_names(name, fmt)
-    save_ao(out_dir / names["ao"], visibility)
-    write_ao_png(out_dir / names["preview"], visibility)
-    row["outputs"] = {"ao": names["ao"], "preview": names["preview"]}
-    row["sha256"] = {k: _sha256(out_dir / v) for k, v in row["outputs"].items()}
+    sums = {"ao": _write_hashed(out_dir / names["ao"], lambda p: save_ao(p, visibility)),
+            "preview": _write_hashed(out_dir / names["preview"],
+                                     lambda p: write_ao_png(p, visibility))}
+    return {"ao": names["ao"], "preview": names["preview"]}, sums
 
 
+def _write_sidecar(out_dir: Path, name: str, text: str) -> None:
+    from ..io import atomic_write_text
+    atomic_write_text(out_dir / output_names(name)["sidecar"], text)
+
+
+def _remove(out_dir: Path, names) -> None:
+    for n in names:
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(out_dir / n)
+
+
+def _remove_other_formats(out_dir: Path, name: str, fmt: str) -> None:
+    """Remove the frame's AO file of the formats other than ``fmt`` (stale outputs of an
+    earlier run)."""
+    _remove(out_dir, [output_names(name, f)["ao"] for f in FORMATS if f != fmt])
+
+
+def _invalidate(out_dir: Path, frame) -> None:
+    """Remove the record and every output of ``frame`` (after it failed), but never one
+    of its inputs."""
+    keep = {os.path.realpath(p) for p in _clashes(frame, out_dir)}
+    names = [n for n in _all_names(frame.name) if os.path.realpath(out_dir / n) not in keep]
+    # the sidecar first: a crash in between leaves outputs without a record, which resume
+    # never trusts, rather than a record without its outputs
+    sidecar = output_names(frame.name)["sidecar"]
+    _remove(out_dir, [n for n in names if n == sidecar])
+    _remove(out_dir, names)
+
+
+def _clean_temporaries(out_dir: Path) -> list[str]:
+    """Remove the temporary files that killed writers left in ``out_dir`` (not
+    recursive); returns their names. Only safe while the folder's lock is held."""
+    removed = []
+    with os.scandir(out_dir) as it:
+        for entry in it:
+            if _TEMP_RE.match(entry.name) and entry.is_file(follow_symlinks=False):
+                with contextlib.suppress(FileNotFoundError):
+                    os.remove(entry.path)
+                    removed.append(entry.name)
+    return sorted(removed)
+
+
+def _clashes(frame, out_dir: Path) -> list[str]:
+    """The input files of ``frame`` (its image, camera JSON or mesh files) that one of its
+    output names would write over or remove."""
+    own = {os.path.realpath(out_dir / n) for n in _all_names(frame.name)}
+    inputs = [frame.source, frame.camera_json, *frame.mesh]
+    return [p for p in inputs if p and not p.startswith(("scene:", "shared:"))
+            and os.path.realpath(p) in own]

@@ -185,7 +185,8 @@ def _is_camera_path(obj) -> bool:
 
 
 def _scene_defaults(spec) -> dict:
-    """Orbit and path defaults from a scene's own camera (so orbit frame 0 is it)."""
+    """Orbit and path defaults from a scene's own camera (so orbit frame 0 is it); see
+    :func:`_free_orbit` for the orbit a scene gets when none of its placement is given."""
     eye, target = np.asarray(spec.eye, float), np.asarray(spec.target, float)
     dx, dz = eye[0] - target[0], eye[2] - target[2]
     return {"target": tuple(target), "radius": float(math.hypot(dx, dz)) or 1.0,
@@ -193,3 +194,86 @@ def _scene_defaults(spec) -> dict:
             "start_deg": float(math.degrees(math.atan2(dz, dx))),
             "vfov_deg": float(spec.vfov_deg), "up": tuple(spec.up)}
 
+
+
+#: Orbit keys that place the circle; a scene's default orbit is fitted only when the
+#: orbit gives none of them.
+ORBIT_PLACEMENT = ("target", "radius", "height")
+_PATH_SAMPLES = 180     # points on the circle tested (chords within 0.02% of its radius)
+_SHRINK = 0.9           # scale step of the search
+_SMALLEST = 0.01        # give up below this fraction of the scene camera's orbit
+_CLEAR_VIEW = 0.5       # the view ray must run this fraction of the way to the centre
+
+
+def _free_orbit(mesh, eye, orbit: dict) -> dict:
+    """``orbit`` (which passes through ``eye``) scaled about ``eye`` until it stays in free
+    space and every camera on it looks at something.
+
+    The orbit of a scene's own camera circles the scene's target at the camera's
+    distance; in an interior (Sponza's atrium) that circle runs through the walls, and the
+    cameras outside see nothing but a flat facade. Scaling the circle about ``eye`` by
+    ``s`` keeps ``eye`` on it (frame 0 stays the scene's camera) and moves the centre to
+    ``eye + s (target - eye)``. The largest ``s = 0.9^k`` is taken for which, at
+    :data:`_PATH_SAMPLES` points of the circle, (1) the camera's path between
+    consecutive points meets no triangle, and (2) the view ray toward the centre hits
+    the mesh, and no nearer than :data:`_CLEAR_VIEW` of the way to the centre (no
+    close-up of a column in front of the lens). A closed object seen from outside still
+    shows its outside (the Cornell box from behind): only the shape of the free space is
+    tested, not what the views hold.
+
+    Returns the orbit's ``target``, ``radius`` and ``height`` (and the rest of ``orbit``
+    unchanged). Raises ValueError when even ``s = 0.01`` does not fit.
+    """
+    from embreex import rtcore_scene as rtcs
+    from embreex.mesh_construction import TriangleMesh
+
+    from ..scenes.render import mesh_arrays
+
+    v, f = mesh_arrays(mesh)
+    scene = rtcs.EmbreeScene()
+    TriangleMesh(scene, v.astype(np.float32), f.astype(np.int32))
+    eye = np.asarray(eye, np.float64)
+    target = np.asarray(orbit["target"], np.float64)
+    t = np.radians(orbit.get("start_deg", 0.0)
+                   + 360.0 * np.arange(_PATH_SAMPLES + 1) / _PATH_SAMPLES)
+    ring = np.stack([orbit["radius"] * np.cos(t), np.full_like(t, orbit.get("height", 0.0)),
+                     orbit["radius"] * np.sin(t)], axis=-1)
+
+    def first_hit(origins, ends):
+        d = ends - origins
+        length = np.linalg.norm(d, axis=1)
+        hit = scene.run(origins.astype(np.float32),
+                        (d / length[:, None]).astype(np.float32), query="DISTANCE")
+        return np.asarray(hit, np.float64), length
+
+    s = 1.0
+    while s >= _SMALLEST:
+        centre = eye + s * (target - eye)
+        cams = centre + s * ring
+        hit, length = first_hit(cams[:-1], cams[1:])
+        if np.all(hit > length):
+            hit, length = first_hit(cams[:-1], np.broadcast_to(centre, cams[:-1].shape))
+            # a miss comes back as Embree's 1e36 (or inf)
+            if np.all((hit >= _CLEAR_VIEW * length) & (hit < 1e30)):
+                out = dict(orbit)
+                out.update(target=tuple(float(x) for x in centre),
+                           radius=s * orbit["radius"], height=s * orbit.get("height", 0.0))
+                return out
+        s *= _SHRINK
+    raise ValueError("no orbit through the scene's camera stays in free space and sees the "
+                     "scene; give the orbit's target and radius (--target, --orbit-radius)")
+
+
+def _orbit_of(path_obj):
+    """The orbit object of a camera path (a file or its content), or None (also for an
+    unreadable file: :func:`read_camera_path` reports it)."""
+    obj = path_obj
+    if isinstance(path_obj, (str, os.PathLike)):
+        try:
+            with open(path_obj, encoding="utf-8") as fh:
+                obj = json.load(fh)
+        except (OSError, UnicodeDecodeError, ValueError):
+            return None
+    if isinstance(obj, dict) and isinstance(obj.get("orbit"), dict):
+        return obj["orbit"]
+    return None
