@@ -347,3 +347,13 @@ def test_cli_dask_scheduler(tmp_path, gbuffers, dask_client):
     r = run_cli(src, "--out", tmp_path / "dask", "--dask-scheduler",
                 dask_client.scheduler.address, "--resume", *args)
     assert r.exit_code == 0 and "0 done, 3 skipped" in r.output, r.output
+
+
+def test_dask_object_space_matches_local(tmp_path, dask_client):
+    kw = dict(orbit={"frames": 3}, size=SIZE, guard=GUARD, settings=SETTINGS,
+              method="object-space", rays=8, progress=False)
+    local = bk.bake(["scene:courtyard"], tmp_path / "local", **kw)
+    rows = bk.bake(["scene:courtyard"], tmp_path / "dask", client=dask_client, **kw)
+    assert [r["status"] for r in rows] == ["ok"] * 3
+    assert {r["worker"] for r in rows}.isdisjoint(r["worker"] for r in local)
+    assert npy_bytes(tmp_path / "dask") == npy_bytes(tmp_path / "local")
