@@ -2,6 +2,7 @@
 
 from functools import lru_cache
 
+import pytest
 from click.testing import CliRunner
 
 from ssffao import Settings
@@ -11,6 +12,17 @@ from ssffao.gbuffer import save_gbuffer
 
 SIZE, GUARD = (32, 18), (4, 2)
 SETTINGS = Settings(directions=8, radius=3.0)
+
+
+@pytest.fixture(autouse=True)
+def one_numba_thread():
+    """Tiny frames: one thread is faster than several on a busy machine (and the Dask
+    test compares against other thread counts on purpose)."""
+    import numba
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(old)
 
 
 @lru_cache(maxsize=1)

@@ -7,24 +7,13 @@ import sys
 import numpy as np
 import pytest
 
-from bakekit import (SETTINGS, SIZE, GUARD, npy_bytes, orbit_gbuffers, rows_by_frame, run_cli,
-                     write_gbuffers)
+from bakekit import (GUARD, SETTINGS, SIZE, npy_bytes, one_numba_thread, orbit_gbuffers,
+                     rows_by_frame, run_cli, write_gbuffers)  # noqa: F401 (fixture)
 from ssffao import bake as bk
 from ssffao.io import load_ao, read_ao_png, write_camera_json, write_pfm
 
 # Byte-identity checks run on the NumPy reference and on the fast path (both deterministic).
 IMPLS = ["reference", "fast"]
-
-
-@pytest.fixture(autouse=True)
-def one_numba_thread():
-    """Tiny frames: one thread is faster than several on a busy machine (and the Dask
-    test compares against other thread counts on purpose)."""
-    import numba
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
 
 
 @pytest.fixture(scope="module")

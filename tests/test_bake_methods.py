@@ -4,22 +4,14 @@ radius of a Falloff object, and the default orbit of a scene."""
 import numpy as np
 import pytest
 
-from bakekit import GUARD, SETTINGS, SIZE, npy_bytes, orbit_gbuffers, run_cli, statuses, write_gbuffers
+from bakekit import (GUARD, SETTINGS, SIZE, npy_bytes, one_numba_thread, orbit_gbuffers,
+                     run_cli, statuses, write_gbuffers)  # noqa: F401 (fixture)
 from ssffao import Settings, compute_ao
 from ssffao import bake as bk
 from ssffao.falloff import Falloff
 from ssffao.io import load_ao
 from ssffao.raytrace import object_space_reference
 from ssffao.scenes.render import mesh_to_view
-
-
-@pytest.fixture(autouse=True)
-def one_numba_thread():
-    import numba
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
 
 
 def bake(inputs, out, **kw):

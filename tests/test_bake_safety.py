@@ -14,19 +14,11 @@ import numpy as np
 import pytest
 
 import ssffao
-from bakekit import SETTINGS, orbit_gbuffers, rows_by_frame, run_cli, statuses, write_gbuffers
+from bakekit import (SETTINGS, one_numba_thread, orbit_gbuffers, rows_by_frame, run_cli,
+                     statuses, write_gbuffers)  # noqa: F401 (fixture)
 from ssffao import bake as bk
 from ssffao.bake.lock import LOCK_NAME
 from ssffao.io import write_camera_json, write_exr, write_pfm
-
-
-@pytest.fixture(autouse=True)
-def one_numba_thread():
-    import numba
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(old)
 
 
 @pytest.fixture
