@@ -67,13 +67,15 @@ def _orbit(frames, radius, height, start, target, up, vfov):
 @click.option("--orbit-frames", type=click.IntRange(1), default=None,
               help="Orbit the mesh with this many frames.")
 @click.option("--orbit-radius", type=float, default=None,
-              help="Orbit radius (default for scene:NAME: its own camera's).")
+              help="Orbit radius (default for scene:NAME: the circle through its own "
+                   "camera, shrunk about it until clear of the scene; see docs/baking.md).")
 @click.option("--orbit-height", type=float, default=None,
-              help="Eye height above the target (default 0, or the scene camera's).")
+              help="Eye height above the target (default 0, or the scene's orbit's).")
 @click.option("--orbit-start", type=float, default=None,
               help="Angle of frame 0, degrees (default 0, or the scene camera's).")
 @click.option("--target", callback=_triple("--target"), default=None,
-              help="Orbit target X,Y,Z (default for scene:NAME: its own).")
+              help="Orbit target X,Y,Z (default for scene:NAME: the centre of its "
+                   "orbit).")
 @click.option("--up", callback=_triple("--up"), default=None, help="Up vector (0,1,0).")
 @click.option("--vfov", type=float, default=None,
               help="Vertical field of view of orbit frames and of path cameras without "

@@ -226,3 +226,16 @@ def test_sidecars_and_outputs_get_the_usual_permissions(tmp_path, src):
     os.umask(umask)
     for name in ("f_000.npy", "f_000.png", "f_000.json", bk.MANIFEST_NAME):
         assert (out / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
+
+
+def test_no_frame_replaces_another_frames_input(tmp_path):
+    """Frame "a" has the sidecar a.json, which is the camera JSON of frame "b"."""
+    g = orbit_gbuffers()[0]
+    folder = tmp_path / "renders"
+    folder.mkdir()
+    write_camera_json(folder / "a.json", g.camera, gx=g.gx, gy=g.gy,
+                      size=(g.shape[1], g.shape[0]))
+    write_pfm(folder / "b.pfm", g.depth)
+    write_pfm(tmp_path / "a.pfm", g.depth)
+    with pytest.raises(ValueError, match="frame 'a' .* would replace its input .*a.json"):
+        bake([tmp_path / "a.pfm", folder / "b.pfm"], folder, camera=folder / "a.json")

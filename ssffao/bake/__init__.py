@@ -9,8 +9,13 @@ The package, in the order a batch flows through it:
     :func:`read_camera_path` and :func:`orbit_cameras`: the cameras of mesh frames.
 ``outputs``
     :func:`output_names` and the writing of a frame's files.
+``methods``
+    What computes a frame's AO (a screen-space method, or ``"object-space"``: the mesh
+    traced itself) and the radius it uses.
 ``manifest``
     :data:`ROW_FIELDS`, :func:`read_manifest`, :func:`settings_hash` and the resume rule.
+``lock``
+    One bake per output folder (:class:`FolderInUseError`).
 ``runner``
     :func:`run_frame` (one frame, the unit of work locally and on Dask) and
     :func:`bake` (the batch).
@@ -36,9 +41,12 @@ order with one name per frame (the file stem):
   (:func:`ssffao.scenes.render.render_gbuffer`, inner ``size`` plus ``guard``) inside
   the frame's task and named ``<stem>_0000``, ``<stem>_0001``, ... (the first mesh
   file's stem, or the scene's name). For ``scene:`` and ``shared:`` scenes the orbit's
-  target, radius, height, start angle and field of view default to the scene's own
-  camera (so frame 0 is that camera), and without any camera path the scene is baked
-  once from its own camera.
+  start angle and field of view default to the scene's own camera, and so does its
+  placement (target, radius, height) when the orbit gives none of it: the circle
+  through the scene's camera, shrunk about that camera until the path stays in free
+  space and every view looks at the scene (:func:`ssffao.bake.paths._free_orbit`).
+  Frame 0 is the scene's camera; without any camera path the scene is baked once from
+  it.
 
 Outputs
 -------
@@ -46,23 +54,31 @@ For each frame, in the output folder: ``<name>.npy`` (float32 visibility ``1 - A
 inner image; or ``<name>.exr``, one float32 channel ``Y``), ``<name>.png`` (8-bit preview)
 and ``<name>.json`` (the sidecar: the frame's manifest row, written after the outputs).
 Every file is written atomically (a temporary file in the same folder, flushed, then
-:func:`os.replace`), so a crash never leaves a half-written output under a final name.
+:func:`os.replace`), so a crash never leaves a half-written output under a final name;
+the checksums in the row are of the bytes this frame wrote. A finished frame owns
+exactly the files its sidecar lists (the AO file of the other format goes); a failed
+one owns none (its older record and outputs go, so nothing in the folder claims a
+result this run did not confirm). A bake locks its output folder, removes the
+temporaries that killed writers left there, and refuses inputs that an output name
+would replace.
 
 The manifest ``manifest.jsonl`` holds one JSON object per line, one per frame and run,
 appended (one ``write``, then flush and ``fsync``) by the driver as each frame finishes;
-a fresh run starts a new manifest, a resumed run appends to it. :data:`ROW_FIELDS`
-documents every field.
+a fresh run starts a new manifest, a resumed run appends to it (after ending a torn last
+line). :data:`ROW_FIELDS` documents every field.
 
 Resume
 ------
 With ``resume=True`` a frame is skipped (status ``"skipped"``) when
 
-1. its record -- the sidecar ``<name>.json``, or, when that is missing or unreadable, the
+1. the frame's last row in the manifest, if any, is not a failure;
+2. its record -- the sidecar ``<name>.json``, or, when that is missing or unreadable, the
    frame's last ``"ok"`` / ``"skipped"`` row in the manifest -- has the same
    ``settings_hash`` as this run (:func:`settings_hash`: the AO settings, method and
-   implementation, whether the radius is per frame, and for mesh frames the mesh
-   sources, camera, size and guard band), and
-2. every output the record lists exists with the SHA-256 the record gives (so an output
+   implementation or the tracer's rays and seed, the falloff as it acts, whether the
+   radius is per frame, and for mesh frames the mesh sources, camera, size and guard
+   band), and
+3. every output the record lists exists with the SHA-256 the record gives (so an output
    rewritten by a later, interrupted run with other settings is not mistaken for a
    finished one).
 
@@ -81,6 +97,8 @@ absolute paths must work on every worker) and return the row; the driver writes 
 manifest as tasks complete. Both run the same :func:`run_frame` on the same inputs, so
 outputs are identical byte for byte (given a deterministic AO implementation). ``dask``
 and ``distributed`` are optional: they are imported only for a client or scheduler.
+The object-space tracer runs in one process inside a Dask worker (which may not start
+processes of its own) and in ``threads`` processes locally; its result is the same.
 The local loop does not overlap I/O with compute: docs/baking.md says why.
 """
 

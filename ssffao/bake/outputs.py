@@ -116,10 +116,15 @@ def _clean_temporaries(out_dir: Path) -> list[str]:
     return sorted(removed)
 
 
-def _clashes(frame, out_dir: Path) -> list[str]:
-    """The input files of ``frame`` (its image, camera JSON or mesh files) that one of its
-    output names would write over or remove."""
+def _inputs(frame) -> list[str]:
+    """The files ``frame`` reads: its image or G-buffer, camera JSON or mesh files."""
+    return [p for p in (frame.source, frame.camera_json, *frame.mesh)
+            if p and not p.startswith(("scene:", "shared:"))]
+
+
+def _clashes(frame, out_dir: Path, inputs=None) -> list[str]:
+    """The files of ``inputs`` (default: the frame's own) that one of ``frame``'s output
+    names would write over or remove."""
     own = {os.path.realpath(out_dir / n) for n in _all_names(frame.name)}
-    inputs = [frame.source, frame.camera_json, *frame.mesh]
-    return [p for p in inputs if p and not p.startswith(("scene:", "shared:"))
-            and os.path.realpath(p) in own]
+    return [p for p in (_inputs(frame) if inputs is None else inputs)
+            if os.path.realpath(p) in own]

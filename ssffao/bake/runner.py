@@ -18,19 +18,20 @@ from .manifest import (MANIFEST_NAME, _Manifest, _base_row, _failed_row, _finish
                        settings_hash)
 from .methods import (DEFAULT_RAYS, OBJECT_SPACE, _check_method, _compute, _frame_radius,
                       _used, _with_radius)
-from .outputs import (FORMATS, _clashes, _clean_temporaries, _invalidate,
+from .outputs import (FORMATS, _clashes, _clean_temporaries, _inputs, _invalidate,
                       _remove_other_formats, _write_outputs, _write_sidecar)
 
 __all__ = ["run_frame", "bake"]
 
 
-def _check_frame(frame: Frame, method: str, out: Path) -> None:
-    """Refuse a frame the method cannot bake, or whose outputs would replace an input."""
+def _check_frame(frame: Frame, method: str, out: Path, inputs=None) -> None:
+    """Refuse a frame the method cannot bake, or whose outputs would replace an input (of
+    ``inputs``, by default its own)."""
     if method == OBJECT_SPACE and frame.kind != "mesh":
         raise ValueError(f"method {OBJECT_SPACE!r} traces the mesh itself and needs mesh "
                          f"inputs (mesh files, scene:NAME or shared:NAME); {frame.source} is "
                          f"a {frame.kind} input")
-    clash = _clashes(frame, out)
+    clash = _clashes(frame, out, inputs)
     if clash:
         raise ValueError(f"the outputs of frame {frame.name!r} in {out} would replace its "
                          f"input {clash[0]}; bake into another folder")
@@ -112,7 +113,10 @@ def run_frame(frame: Frame, settings: Settings | None = None, method: str = "ssf
         row["status"] = "ok"
         if impl_used not in (None, impl):
             row["impl_used"] = impl_used
-        row.update(settings=_json_value(s.to_dict()), radius=s.falloff_fn.radius,
+        used = s.to_dict()
+        if method == OBJECT_SPACE:  # the tracer uses the falloff alone
+            used = {k: used[k] for k in ("falloff", "radius")}
+        row.update(settings=_json_value(used), radius=s.falloff_fn.radius,
                    radius_source=source, shape=list(visibility.shape), guard=[g.gx, g.gy],
                    seconds=seconds, load_seconds=t_load - t0, write_seconds=t_end - t_ao,
                    total_seconds=t_end - t0, stats=_json_value(stats))
@@ -222,8 +226,9 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
     else:
         frames = discover_frames(inputs, camera=camera, orbit=orbit, size=size, guard=guard,
                                  out_dir=out, view_defaults=view_defaults)
+    read = sorted({p for f in frames for p in _inputs(f)})
     for f in frames:
-        _check_frame(f, method, out)
+        _check_frame(f, method, out, read)
     distributed = _import_distributed() if (client is not None or scheduler) else None
     out.mkdir(parents=True, exist_ok=True)
     run = uuid.uuid4().hex[:12]
