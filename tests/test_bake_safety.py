@@ -207,15 +207,15 @@ def test_outputs_never_replace_an_input(tmp_path):
     write_pfm(folder / "cam.pfm", g.depth)
     before = {p.name: p.read_bytes() for p in folder.iterdir()}
     # d.npy would do, but the stale-format cleaning would remove d.exr, the input
-    with pytest.raises(ValueError, match="would replace its input .*d.exr"):
+    with pytest.raises(ValueError, match="would replace the input .*d.exr"):
         bake([folder / "d.exr"], folder, camera=cam)
     # frame "cam" has the sidecar cam.json: the camera JSON
-    with pytest.raises(ValueError, match="would replace its input .*cam.json"):
+    with pytest.raises(ValueError, match="would replace the input .*cam.json"):
         bake([folder / "cam.pfm"], folder, camera=cam)
     assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
     frame = bk.discover_frames([folder / "d.exr"], camera=cam)[0]
     row = bk.run_frame(frame, SETTINGS, out_dir=folder)
-    assert row["status"] == "failed" and "would replace its input" in row["error"]
+    assert row["status"] == "failed" and "would replace the input" in row["error"]
     assert {p.name: p.read_bytes() for p in folder.iterdir()} == before
 
 
@@ -229,13 +229,18 @@ def test_sidecars_and_outputs_get_the_usual_permissions(tmp_path, src):
 
 
 def test_no_frame_replaces_another_frames_input(tmp_path):
-    """Frame "a" has the sidecar a.json, which is the camera JSON of frame "b"."""
+    """Frame "camera" (from another folder) has the sidecar camera.json, which is the
+    camera JSON of frame "b" in the output folder."""
     g = orbit_gbuffers()[0]
-    folder = tmp_path / "renders"
-    folder.mkdir()
-    write_camera_json(folder / "a.json", g.camera, gx=g.gx, gy=g.gy,
-                      size=(g.shape[1], g.shape[0]))
-    write_pfm(folder / "b.pfm", g.depth)
-    write_pfm(tmp_path / "a.pfm", g.depth)
-    with pytest.raises(ValueError, match="frame 'a' .* would replace its input .*a.json"):
-        bake([tmp_path / "a.pfm", folder / "b.pfm"], folder, camera=folder / "a.json")
+    for folder in (tmp_path / "renders", tmp_path / "other"):
+        folder.mkdir()
+        write_camera_json(folder / "camera.json", g.camera, gx=g.gx, gy=g.gy,
+                          size=(g.shape[1], g.shape[0]))
+    write_pfm(tmp_path / "renders" / "b.pfm", g.depth)
+    write_pfm(tmp_path / "other" / "camera.pfm", g.depth)
+    before = (tmp_path / "renders" / "camera.json").read_bytes()
+    with pytest.raises(ValueError, match="frame 'camera' .* would replace the input "
+                                         ".*renders/camera.json"):
+        bake([tmp_path / "other" / "camera.pfm", tmp_path / "renders" / "b.pfm"],
+             tmp_path / "renders")
+    assert (tmp_path / "renders" / "camera.json").read_bytes() == before

@@ -33,7 +33,7 @@ def _check_frame(frame: Frame, method: str, out: Path, inputs=None) -> None:
                          f"a {frame.kind} input")
     clash = _clashes(frame, out, inputs)
     if clash:
-        raise ValueError(f"the outputs of frame {frame.name!r} in {out} would replace its "
+        raise ValueError(f"the outputs of frame {frame.name!r} in {out} would replace the "
                          f"input {clash[0]}; bake into another folder")
 
 
