@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import multiprocessing
+import numbers
 import os
 import time
 
@@ -37,9 +38,9 @@ def _check_method(method, impl, rays, seed):
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(BAKE_METHODS)}")
     if impl not in IMPLS:
         raise ValueError(f"unknown impl {impl!r}; choose one of {', '.join(IMPLS)}")
-    if isinstance(rays, bool) or not isinstance(rays, int) or rays < 1:
+    if isinstance(rays, bool) or not isinstance(rays, numbers.Integral) or rays < 1:
         raise ValueError(f"rays must be a positive integer, got {rays!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
 
 

@@ -94,8 +94,10 @@ def _remove_other_formats(out_dir: Path, name: str, fmt: str) -> None:
 def _invalidate(out_dir: Path, frame) -> None:
     """Remove the record and every output of ``frame`` (after it failed), but never one
     of its inputs."""
-    keep = {os.path.realpath(p) for p in _clashes(frame, out_dir)}
-    names = [n for n in _all_names(frame.name) if os.path.realpath(out_dir / n) not in keep]
+    keep = _input_index(_clashes(frame, out_dir))
+    names = [n for n in _all_names(frame.name)
+             if os.path.abspath(out_dir / n) not in keep
+             and os.path.realpath(out_dir / n) not in keep]
     # the sidecar first: a crash in between leaves outputs without a record, which resume
     # never trusts, rather than a record without its outputs
     sidecar = output_names(frame.name)["sidecar"]
@@ -122,9 +124,21 @@ def _inputs(frame) -> list[str]:
             if p and not p.startswith(("scene:", "shared:"))]
 
 
-def _clashes(frame, out_dir: Path, inputs=None) -> list[str]:
-    """The files of ``inputs`` (default: the frame's own) that one of ``frame``'s output
-    names would write over or remove."""
-    own = {os.path.realpath(out_dir / n) for n in _all_names(frame.name)}
-    return [p for p in (_inputs(frame) if inputs is None else inputs)
-            if os.path.realpath(p) in own]
+def _input_index(paths) -> dict:
+    """``{path as written or resolved: path}`` of input files, for :func:`_clashes`."""
+    index = {}
+    for p in paths:
+        index[os.path.abspath(p)] = p
+        index[os.path.realpath(p)] = p
+    return index
+
+
+def _clashes(frame, out_dir: Path, inputs: dict | None = None) -> list[str]:
+    """The input files (an :func:`_input_index`; default: the frame's own) that one of
+    ``frame``'s output names would write over or remove."""
+    if inputs is None:
+        inputs = _input_index(_inputs(frame))
+    folders = {os.path.abspath(out_dir), os.path.realpath(out_dir)}
+    hits = {inputs[q] for d in folders for n in _all_names(frame.name)
+            if (q := os.path.join(d, n)) in inputs}
+    return sorted(hits)

@@ -18,8 +18,8 @@ from .manifest import (MANIFEST_NAME, _Manifest, _base_row, _failed_row, _finish
                        settings_hash)
 from .methods import (DEFAULT_RAYS, OBJECT_SPACE, _check_method, _compute, _frame_radius,
                       _used, _with_radius)
-from .outputs import (FORMATS, _clashes, _clean_temporaries, _inputs, _invalidate,
-                      _remove_other_formats, _write_outputs, _write_sidecar)
+from .outputs import (FORMATS, _clashes, _clean_temporaries, _input_index, _inputs,
+                      _invalidate, _remove_other_formats, _write_outputs, _write_sidecar)
 
 __all__ = ["run_frame", "bake"]
 
@@ -92,6 +92,7 @@ def run_frame(frame: Frame, settings: Settings | None = None, method: str = "ssf
             raise ValueError(f"unknown output format {fmt!r}; choose one of "
                              f"{', '.join(FORMATS)}")
         _check_method(method, impl, rays, seed)
+        rays, seed = int(rays), int(seed)
         _check_frame(frame, method, out)
         key = settings_hash(frame, settings, method, impl, auto_radius=auto_radius,
                             rays=rays, seed=seed)
@@ -212,6 +213,7 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
         Passed on; the manifest holds every frame finished before it.
     """
     _check_method(method, impl, rays, seed)
+    rays, seed = int(rays), int(seed)
     if fmt not in FORMATS:
         raise ValueError(f"unknown output format {fmt!r}; choose one of {', '.join(FORMATS)}")
     if client is not None and scheduler is not None:
@@ -226,7 +228,7 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
     else:
         frames = discover_frames(inputs, camera=camera, orbit=orbit, size=size, guard=guard,
                                  out_dir=out, view_defaults=view_defaults)
-    read = sorted({p for f in frames for p in _inputs(f)})
+    read = _input_index(p for f in frames for p in _inputs(f))
     for f in frames:
         _check_frame(f, method, out, read)
     distributed = _import_distributed() if (client is not None or scheduler) else None
