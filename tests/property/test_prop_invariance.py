@@ -21,7 +21,10 @@
   buffer; so the two buffers' bins are not mirror images unless the extent is a multiple
   of the bin size, and a receiver whose far field starts in a different bin sees
   different maxima. Anchoring every level's bins at ``s = 0`` would make the layout
-  mirror-symmetric; it is not done (see the issue notes).
+  mirror-symmetric; it is not done. The tolerance is twice the largest mean the CI search
+  has found (0.0051: ``N = 4``, an 8x8 inner buffer of constant rows, where one bin is an
+  eighth of the extent); a mirrored direction (``+sin`` in ``T``, planted) gives a
+  mean of 0.10.
 """
 
 import numpy as np
@@ -35,7 +38,7 @@ from ssffao.settings import Settings
 
 METHODS = ["ssffao", "mipmap", "sparse", "dense"]
 TOL = 1e-9
-TRANSPOSE_FAR_MEAN_TOL = 5e-3
+TRANSPOSE_FAR_MEAN_TOL = 1e-2
 
 
 def _ao(impl, method):
