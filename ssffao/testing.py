@@ -767,11 +767,11 @@ def _as_strategy(st, x):
 
 
 def cameras(shape=(32, 32), *, kinds=CAMERA_KINDS, scale: float = 1.0,
-            symmetric: bool = False, fov_deg=(20.0, 100.0)):
+            symmetric: bool = False, fov_deg=(20.0, 100.0), aspect=(0.6, 1.6)):
     """Cameras for an ``(H, W)`` buffer (guard band included).
 
     Perspective: vertical field of view ``fov_deg`` (20..100 degrees) over the buffer,
-    ``fx / fy`` in ``[0.6, 1.6]``, principal point off-centre by up to 30% of the buffer.
+    ``fx / fy`` in ``aspect`` (default ``[0.6, 1.6]``), principal point off-centre by up to 30% of the buffer.
     Orthographic: pixel size ``scale * 10^[-2.5, -0.5]`` with ``sx / sy`` in ``[0.6, 1.6]``
     and the same off-centre principal point. ``symmetric`` forces ``fx = fy`` (``sx = sy``)
     and ``cx = cy`` (for transposition tests; then ``H`` must equal ``W``).
@@ -782,7 +782,7 @@ def cameras(shape=(32, 32), *, kinds=CAMERA_KINDS, scale: float = 1.0,
     @st.composite
     def build(draw):
         kind = draw(st.sampled_from(tuple(kinds)))
-        aspect = 1.0 if symmetric else draw(st.floats(0.6, 1.6))
+        ratio = 1.0 if symmetric else draw(st.floats(*aspect))
         ox = draw(st.floats(-0.3, 0.3))
         oy = ox if symmetric else draw(st.floats(-0.3, 0.3))
         cx, cy = w / 2 + ox * w, h / 2 + oy * h
@@ -791,9 +791,9 @@ def cameras(shape=(32, 32), *, kinds=CAMERA_KINDS, scale: float = 1.0,
         if kind == "perspective":
             fov = draw(st.floats(*fov_deg))
             fy = (h / 2) / math.tan(math.radians(fov) / 2)
-            return PerspectiveCamera(fy * aspect, fy, cx, cy)
+            return PerspectiveCamera(fy * ratio, fy, cx, cy)
         px = scale * 10 ** draw(st.floats(-2.5, -0.5))
-        return OrthographicCamera(px * aspect, px, cx, cy)
+        return OrthographicCamera(px * ratio, px, cx, cy)
 
     return build()
 
@@ -930,9 +930,10 @@ def _draw_plane(draw, st, camera, shape, d0, min_grazing_deg):
 def gbuffers(*, inner=(12, 40), guard=(0, 6), square: bool = False, kinds=DEPTH_KINDS,
              camera_kinds=CAMERA_KINDS, sky=SKY_KINDS, dtypes=("float32", "float64"),
              symmetric_camera: bool = False, min_grazing_deg: float | None = None,
-             log10_depth=(-4.0, 6.0), normals: bool = False):
+             log10_depth=(-4.0, 6.0), normals: bool = False, aspect=(0.6, 1.6)):
     """G-buffers: inner size ``inner`` (min, max) pixels per side, guard band ``guard``
-    (min, max) per side, a camera of :func:`cameras` for the whole buffer and a depth of
+    (min, max) per side, a camera of :func:`cameras` (``fx / fy`` in ``aspect``) for the
+    whole buffer and a depth of
     :func:`depth_buffers`. ``square`` (and ``symmetric_camera``, which implies equal
     guards) for transposition tests; ``normals`` attaches the reconstructed normals
     explicitly (as a renderer would)."""
@@ -945,7 +946,8 @@ def gbuffers(*, inner=(12, 40), guard=(0, 6), square: bool = False, kinds=DEPTH_
         gx = draw(st.integers(*guard))
         gy = gx if symmetric_camera else draw(st.integers(*guard))
         shape = (ih + 2 * gy, iw + 2 * gx)
-        cam = draw(cameras(shape, kinds=camera_kinds, symmetric=symmetric_camera))
+        cam = draw(cameras(shape, kinds=camera_kinds, symmetric=symmetric_camera,
+                           aspect=aspect))
         if not cam.is_perspective:
             # orthographic: the scene's depth scale is relative to the pixel size
             exp = draw(st.floats(*log10_depth))

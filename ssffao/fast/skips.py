@@ -209,7 +209,9 @@ def reach_ranges(grid, line_of, s_p, r_win, r_cap_extra, hmax):
     np.minimum.at(lo, line_of, s_p - r_win - r_cap_extra)
     np.maximum.at(hi, line_of, s_p + r_win + r_cap_extra)
     big = 1e300
-    size = 2 * int(hmax) + 3
+    # a window wider than the grid covers it all (and scipy's filters allocate per
+    # window element: a half-width of 1e9 lines once took minutes)
+    size = 2 * int(min(hmax, n)) + 3
     lo = minimum_filter1d(np.where(np.isfinite(lo), lo, big), size, mode="constant", cval=big)
     hi = maximum_filter1d(np.where(np.isfinite(hi), hi, -big), size, mode="constant", cval=-big)
     none = lo > hi

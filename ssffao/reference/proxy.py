@@ -17,8 +17,11 @@ the same distance along ``e`` on every line: bins line up across lines and acros
 Per-bin values
 --------------
 The sheet is sampled at every step (:func:`ssffao.geometry.sample_sheet`) and carried into
-the line's plane, ``(a, b)`` (:func:`~ssffao.reference.slices.plane_coords`). Within one
-line "highest" is "smallest ``b``" (= smallest depth), exactly.
+the line's plane, ``(a, b) = (d rho(s), d kappa)`` with the line's constant ``kappa`` and
+``rho(s) = rho_0 + s |T|`` (:func:`~ssffao.reference.slices.line_ray`; the same as
+:func:`~ssffao.reference.slices.plane_coords` to rounding, and the form a port should
+use: one multiply per sample). Within one line "highest" is "smallest ``b``" (= smallest
+depth), exactly.
 
 * **One view**: the bin stores the highest sample's *position* ``(a, b)`` -- not just its
   height placed on the bin centre's ray, which would sit in front of tilted surfaces.
@@ -55,7 +58,7 @@ import numpy as np
 from ..geometry import sample_sheet
 from ..gbuffer import GBuffer
 from ..settings import Settings
-from .slices import plane_coords
+from .slices import line_ray, t_axis
 
 __all__ = ["SweepGrid", "ProxyLevel", "Proxy", "sweep_grid", "line_samples", "proxy_bins",
            "proxy_lod", "running_sums", "sector_average", "build_proxy", "n_levels"]
@@ -121,13 +124,19 @@ def line_samples(gbuffer: GBuffer, grid: SweepGrid):
     Returns ``a, b`` of shape ``(n_lines, n_steps)`` and ``valid`` (False for sky and
     off-buffer steps).
     """
+    cam = gbuffer.camera
     lines = grid.line0 + np.arange(grid.n_lines)[:, None]
     steps = grid.m0 + np.arange(grid.n_steps)[None, :]
     u, v = grid.screen(lines, steps)
-    d = sample_sheet(gbuffer.depth, gbuffer.camera, u, v)
+    d = sample_sheet(gbuffer.depth, cam, u, v)
     valid = np.isfinite(d)
-    a, b = plane_coords(gbuffer.camera, grid.alpha, u, v, np.where(valid, d, 1.0))
-    return a, b, valid
+    d = np.where(valid, d, 1.0)
+    # along a line: kappa constant, rho(s) = rho_0 + s |T| (slices.line_ray)
+    rho0, kappa = line_ray(cam, grid.alpha, lines + 0.5)
+    rho = rho0 + (steps + 0.5) * t_axis(cam, grid.alpha)[2]
+    if cam.is_perspective:
+        return d * rho, d * kappa, valid
+    return np.broadcast_to(rho, d.shape).astype(float), d, valid
 
 
 @dataclass

@@ -132,6 +132,27 @@ def plane_coords(camera: Camera, alpha: float, u, v, d):
     return np.broadcast_to(rho, np.shape(d)).astype(float), np.asarray(d, float)
 
 
+def line_ray(camera: Camera, alpha: float, line):
+    """The in-plane ray of the sweep line whose centre is ``line`` pixels across
+    (``line = l + 1/2``): ``(rho_0, kappa)`` at its point ``s = 0``.
+
+    Along a line the plane is fixed, so ``kappa = sqrt(1 + q^2)`` (``q = T^ x r``, the
+    same for every point of the line) is constant and ``rho`` grows linearly:
+    ``rho(s) = rho_0 + s |T|``. A sample at depth ``d`` and coordinate ``s`` has
+    ``(a, b) = (d rho(s), d kappa)`` (orthographic: ``(rho(s), d)``). The proxy computes its
+    samples this way (no square root per sample); :func:`plane_coords` gives the same
+    values to rounding."""
+    thx, thy, _ = t_axis(camera, alpha)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    line = np.asarray(line, float)
+    rx, ry = camera.ray_xy(-line * sa, line * ca)
+    rho = rx * thx + ry * thy
+    if not camera.is_perspective:
+        return rho, np.ones_like(rho)
+    q = thx * ry - thy * rx
+    return rho, np.sqrt(1.0 + q * q)
+
+
 def receiver_frame(camera: Camera, alpha: float, u, v, d, normal):
     """Slice frame of receivers at ``(u, v)`` with depth ``d`` and view-space ``normal``
     ``(..., 3)`` for half-direction ``alpha``.

@@ -39,6 +39,42 @@ def test_skips_on_equal_skips_off(method, data):
     T.check_close(on.obscurance, off.obscurance, atol=TOL, what=f"{method} skips on vs off")
 
 
+@pytest.mark.parametrize("method", ["ssffao", "mipmap", "sparse"])
+@given(data=st.data())
+def test_skips_exact_at_the_edges_of_their_proofs(method, data):
+    """Where the reach bound is tightest and once failed: anisotropic cameras
+    (``fx / fy`` 0.25..4, the larger focal length sets the pixels per radian), a near
+    field of at most 1.5 px (the first raise's segment starts at the receiver), one-pixel
+    bins, LOD on, finite-support falloffs whose radius spans a few pixels."""
+    g = data.draw(T.gbuffers(inner=(12, 36), aspect=(0.25, 4.0)))
+    s = data.draw(T.settings(
+        scale=T.scene_scale(g), radius_rel=(0.005, 0.5),
+        falloff=st.sampled_from(FINITE), b0=st.sampled_from((1, 2)), lod=True,
+        near_radius=st.sampled_from((0.0, 0.5, 1.0, 1.5))))
+    on = ambient_obscurance(g, s.replace(**{k: True for k in SKIPS}), method=method)
+    off = ambient_obscurance(g, s.replace(**{k: False for k in SKIPS}), method=method)
+    T.check_close(on.obscurance, off.obscurance, atol=TOL, what=f"{method} skips on vs off")
+
+
+def test_skip_regression_constant_falloff_one_pixel_bins():
+    """The case that once moved A by 0.35: ``B0 = 1``, a 1 px near field, LOD on, a
+    constant falloff whose radius spans a few pixels, on a bumpy 32x32 buffer."""
+    rng = np.random.default_rng(7)
+    cam = PerspectiveCamera(30.0, 30.0, 16.0, 16.0)
+    depth = 1.0 + 0.3 * rng.random((32, 32))
+    g = GBuffer(depth, cam)
+    for fx in (30.0, 48.0):             # square pixels and fx / fy = 1.6
+        g = GBuffer(depth, PerspectiveCamera(fx, 30.0, 16.0, 16.0))
+        for method in ("ssffao", "mipmap", "sparse"):
+            s = Settings(directions=8, b0=1, near_radius=1.0, lod=True, falloff="constant",
+                         radius=0.395)
+            on = ambient_obscurance(g, s, method=method)
+            off = ambient_obscurance(g, s.replace(skip_unreachable=False, skip_sky=False,
+                                                  skip_converged=False), method=method)
+            T.check_close(on.obscurance, off.obscurance, atol=TOL,
+                          what=f"{method} fx={fx} skips on vs off")
+
+
 def _sky_scene():
     """A floor under a sky with a few boxes: half the buffer is sky, the radius is short."""
     h, w = 48, 64
