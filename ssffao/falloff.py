@@ -101,6 +101,13 @@ class Falloff:
                 raise ValueError(f"falloff support must be positive, got {support}")
             self.table, self.table_error = self._tabulate()
 
+    def with_radius(self, radius: float) -> "Falloff":
+        """The same falloff at another radius (a user function keeps its support)."""
+        if self._func is None:
+            return Falloff(self.name, radius)
+        support = None if math.isinf(self.support) else self.support
+        return Falloff(self.name, radius, func=self._func, support=support)
+
     @classmethod
     def from_function(cls, func, radius: float, *, support: float | None = None,
                       name: str = "user") -> "Falloff":

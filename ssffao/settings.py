@@ -164,6 +164,15 @@ class Settings:
                 raise ValueError(f"guard must be (gx, gy), got {self.guard!r}")
             s(self, "guard", (_int_in("guard gx", g[0], 0, 1 << 20),
                               _int_in("guard gy", g[1], 0, 1 << 20)))
+        if isinstance(self.falloff, Falloff):
+            # a Falloff object carries its radius: it fills radius=None, and a radius given
+            # beside it (or by replace(radius=...)) rebuilds it at that radius, so that
+            # radius, digest and the falloff used always agree
+            f = self.falloff
+            if self.radius is None:
+                s(self, "radius", f.radius)
+            elif self.radius != f.radius:
+                s(self, "falloff", f.with_radius(self.radius))
         if self.radius is None and not isinstance(self.falloff, Falloff):
             make_falloff(self.falloff, 1.0)  # the name or function is checked now
         else:
@@ -200,6 +209,6 @@ class Settings:
         """A short stable hash of these settings (and method) for manifests and caches."""
         d = self.to_dict()
         d["method"], d["impl"] = method, impl
-        if not isinstance(self.falloff, str):
+        if not isinstance(self.falloff, str) and self.falloff_fn._func is not None:
             d["falloff_table"] = hashlib.sha1(self.falloff_fn.table.tobytes()).hexdigest()
         return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

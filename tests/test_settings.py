@@ -45,3 +45,20 @@ def test_replace_validates_and_digest_changes():
         s.replace(directions=7)
     assert s.digest() != s.replace(radius=2.0).digest()
     assert s.digest() == Settings().digest()
+
+
+def test_a_falloff_object_carries_its_radius_into_digest_and_replace():
+    """A ``Falloff`` object's radius is the settings' radius: two radii give two digests
+    (a resumed bake must not keep the other radius's output), ``replace(radius=)``
+    rebuilds it, and it hashes like the same falloff given by name."""
+    from ssffao.falloff import Falloff
+    a = Settings(falloff=Falloff("rational", 5.0))
+    b = Settings(falloff=Falloff("rational", 0.2))
+    assert (a.radius, b.radius) == (5.0, 0.2)
+    assert a.digest() != b.digest()
+    c = a.replace(radius=2.0)
+    assert c.falloff_fn.radius == 2.0
+    assert c.digest() == Settings(falloff="rational", radius=2.0).digest()
+    user = Settings(falloff=Falloff.from_function(lambda d: 1.0 / (1.0 + d * d), 1.0))
+    assert user.replace(radius=3.0).falloff_fn.radius == 3.0
+    assert user.digest() != user.replace(radius=3.0).digest()
