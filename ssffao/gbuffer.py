@@ -15,6 +15,7 @@ when a file is malformed.
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 
@@ -155,12 +156,24 @@ class GBuffer:
         if "normals" not in self._cache:
             if self.normals is not None:
                 n = np.asarray(self.normals, np.float64)
-                length = np.linalg.norm(n, axis=-1, keepdims=True)
                 finite = np.isfinite(self.depth)
-                if np.any(finite & ~(length[..., 0] > 0)):
-                    raise ValueError("normals contain zero-length or NaN vectors at non-sky "
-                                     "pixels")
-                with np.errstate(invalid="ignore", divide="ignore"):
+                bad = finite & ~np.all(np.isfinite(n), axis=-1)
+                if bad.any():
+                    r, c = np.argwhere(bad)[0]
+                    raise ValueError(f"normals contain NaN or infinite components at "
+                                     f"{int(bad.sum())} non-sky pixels (first at row {r}, "
+                                     f"column {c}: {n[r, c].tolist()})")
+                # scale by the largest component first: a normal of length 1e-300 or
+                # 1e200 is a direction like any other
+                with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                    big = np.max(np.abs(n), axis=-1, keepdims=True)
+                    n = n / big
+                    length = np.linalg.norm(n, axis=-1, keepdims=True)
+                    zero = finite & ~(big[..., 0] > 0)
+                    if zero.any():
+                        r, c = np.argwhere(zero)[0]
+                        raise ValueError(f"normals are zero-length at {int(zero.sum())} "
+                                         f"non-sky pixels (first at row {r}, column {c})")
                     n = np.where(finite[..., None], n / length, 0.0)
             else:
                 n = normals_from_depth(self.depth, self.camera)
@@ -247,12 +260,26 @@ def _scalar(value, name):
     return V.real(value, f"'{name}'")
 
 
+TIE_RTOL = 1e-9
+
+
+def scale_exponent(depth) -> int:
+    """``k`` with ``depth / 2^k`` of median about 1 over the finite pixels (0 if none)."""
+    d = np.asarray(depth)
+    d = d[np.isfinite(d)]
+    if d.size == 0:
+        return 0
+    return int(np.frexp(float(np.median(d)))[1])
+
+
 def normals_from_depth(depth, camera: Camera) -> np.ndarray:
     """View-space normals reconstructed from a depth buffer.
 
     Per axis, the tangent is taken toward the neighbour whose depth differs least
     (left or right, up or down), so a pixel next to a depth discontinuity uses the
-    surface it belongs to. ``n = normalize(t_v x t_u)`` oriented to face the camera
+    surface it belongs to; where the two differ by the same amount (relative
+    :data:`TIE_RTOL`: a ramp) the central difference is used. Computed at depth scaled
+    by a power of two to a median of about 1 (exact; normals do not depend on scale). ``n = normalize(t_v x t_u)`` oriented to face the camera
     (``n . V > 0``). A pixel with no finite neighbour along an axis, and every sky
     pixel, gets the view vector ``V`` (sky: zeros).
 
@@ -261,6 +288,14 @@ def normals_from_depth(depth, camera: Camera) -> np.ndarray:
     ndarray of shape (H, W, 3), float64
     """
     depth = validate_depth(depth).astype(np.float64)
+    # the normal does not depend on the scene's scale: scale depth by a power of two
+    # (exact) to about 1 so that the tangents' cross products neither overflow nor
+    # underflow at depths like 1e150 or 1e-150 (an orthographic pixel scales with it)
+    k = scale_exponent(depth)
+    depth = np.ldexp(depth, -k)
+    if not camera.is_perspective:
+        camera = type(camera)(math.ldexp(camera.sx, -k), math.ldexp(camera.sy, -k),
+                              camera.cx, camera.cy)
     p = camera.positions(depth)
     h, w = depth.shape
     finite = np.isfinite(depth)
@@ -284,8 +319,14 @@ def normals_from_depth(depth, camera: Camera) -> np.ndarray:
         dfw[a] = np.where(ok, dd, np.inf)
         bwd[b] = np.where(ok[..., None], diff, np.nan)
         dbw[b] = np.where(ok, dd, np.inf)
-        use_fwd = dfw <= dbw
+        # ties (a ramp: both sides differ by the same amount, to rounding) take the
+        # central difference, so that rounding never decides which side is used
+        with np.errstate(invalid="ignore"):
+            tie = (np.isfinite(dfw) & np.isfinite(dbw)
+                   & (np.abs(dfw - dbw) <= TIE_RTOL * np.maximum(dfw, dbw)))
+        use_fwd = dfw < dbw
         t = np.where(use_fwd[..., None], fwd, bwd)
+        t = np.where(tie[..., None], 0.5 * (fwd + bwd), t)
         valid = np.isfinite(np.minimum(dfw, dbw))
         return t, valid
 

@@ -167,3 +167,43 @@ def test_save_is_atomic_and_durable(tmp_path, monkeypatch):
     assert os.stat(tmp_path / "g.npz").st_mode & 0o777 == 0o666 & ~umask
     with pytest.raises(TypeError, match="GBuffer"):
         save_gbuffer(tmp_path / "h.npz", {"depth": 1})
+
+
+def test_normals_of_a_ramp_do_not_depend_on_rounding():
+    """A depth ramp has equal left and right differences: the central difference is
+    taken, so scaling the depth by 1.0000001 (which flips the rounding of the two
+    differences at about a third of the pixels) leaves the normals unchanged."""
+    cam = PerspectiveCamera(30.0, 30.0, 16.0, 14.0)
+    u = np.arange(32)[None, :] + 0.5
+    v = np.arange(28)[:, None] + 0.5
+    d = 2.0 + 0.05 * u + 0.02 * v
+    a = normals_from_depth(d, cam)
+    b = normals_from_depth(d * 1.0000001, cam)
+    np.testing.assert_allclose(a, b, atol=1e-6)
+
+
+@pytest.mark.parametrize("factor", [1e150, 1e-150, 1e300, 5e-300])
+def test_normals_from_depth_are_scale_invariant_at_extreme_scales(factor):
+    cam = PerspectiveCamera(20, 20, 8, 8)
+    d = np.random.default_rng(3).uniform(1, 3, (16, 16))
+    n = normals_from_depth(d, cam)
+    m = normals_from_depth(d * factor, cam)
+    assert np.all(np.isfinite(m))
+    np.testing.assert_allclose(m, n, atol=1e-9)
+
+
+def test_given_normals_any_length_but_finite():
+    cam = PerspectiveCamera(20, 20, 4, 4)
+    d = np.full((8, 8), 2.0)
+    nrm = np.zeros((8, 8, 3))
+    nrm[..., 2] = 1e-300                      # tiny but a direction
+    nrm[0, 0] = (0.0, 1e200, 1e200)           # huge
+    n = GBuffer(d, cam, normals=nrm).view_normals()
+    np.testing.assert_allclose(n[1:, 1:], np.broadcast_to([0, 0, 1.0], n[1:, 1:].shape))
+    np.testing.assert_allclose(n[0, 0], [0, 2 ** -0.5, 2 ** -0.5])
+    nrm[2, 3] = (np.inf, 0.0, 1.0)
+    with pytest.raises(ValueError, match="infinite components at 1 non-sky pixels .*row 2, column 3"):
+        GBuffer(d, cam, normals=nrm).view_normals()
+    nrm[2, 3] = 0.0
+    with pytest.raises(ValueError, match="zero-length at 1 non-sky"):
+        GBuffer(d, cam, normals=nrm).view_normals()
