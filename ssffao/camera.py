@@ -48,6 +48,29 @@ def _finite_positive(name: str, value) -> float:
     return V.positive(value, f"camera parameter {name}")
 
 
+# The focal lengths a perspective camera may have, in pixels: below 1e-6 the rays of a
+# buffer's pixels are 1e6 wide per pixel (squared, they leave float64 for buffers of
+# any size), above 1e12 the field of view is below 1e-9 radians per thousand pixels
+# (use an orthographic camera). fx / fy (sx / sy) within ASPECT_LIMIT of 1.
+FOCAL_RANGE = (1e-6, 1e12)
+ASPECT_LIMIT = 1e3
+
+
+def _focal(name: str, value) -> float:
+    f = V.positive(value, f"camera parameter {name}")
+    lo, hi = FOCAL_RANGE
+    if not lo <= f <= hi:
+        raise ValueError(f"camera parameter {name} must be between {lo:g} and {hi:g} "
+                         f"pixels (a focal length), got {f:g}")
+    return f
+
+
+def _aspect(a: float, b: float, names: str) -> None:
+    if not 1.0 / ASPECT_LIMIT <= a / b <= ASPECT_LIMIT:
+        raise ValueError(f"camera {names} must be within {ASPECT_LIMIT:g}x of each other "
+                         f"(pixels that anisotropic are not supported), got {a:g} and {b:g}")
+
+
 def _finite(name: str, value) -> float:
     return V.real(value, f"camera parameter {name}")
 
@@ -129,8 +152,9 @@ class PerspectiveCamera(Camera):
     fy: float = 1.0
 
     def __init__(self, fx, fy, cx, cy):
-        object.__setattr__(self, "fx", _finite_positive("fx", fx))
-        object.__setattr__(self, "fy", _finite_positive("fy", fy))
+        object.__setattr__(self, "fx", _focal("fx", fx))
+        object.__setattr__(self, "fy", _focal("fy", fy))
+        _aspect(self.fx, self.fy, "fx and fy")
         object.__setattr__(self, "cx", _finite("cx", cx))
         object.__setattr__(self, "cy", _finite("cy", cy))
 
@@ -184,6 +208,7 @@ class OrthographicCamera(Camera):
     def __init__(self, sx, sy, cx, cy):
         object.__setattr__(self, "sx", _finite_positive("sx", sx))
         object.__setattr__(self, "sy", _finite_positive("sy", sy))
+        _aspect(self.sx, self.sy, "sx and sy")
         object.__setattr__(self, "cx", _finite("cx", cx))
         object.__setattr__(self, "cy", _finite("cy", cy))
 

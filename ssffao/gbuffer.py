@@ -180,6 +180,22 @@ class GBuffer:
             self._cache["normals"] = n
         return self._cache["normals"]
 
+    def scaled(self, k: int) -> "GBuffer":
+        """The same scene scaled by ``2^k`` (exact): depth, an orthographic camera's pixel
+        size and the stored radius; normals (scale free) are kept, computed once."""
+        if k == 0:
+            return self
+        cam = self.camera
+        if not cam.is_perspective:
+            cam = OrthographicCamera(math.ldexp(cam.sx, k), math.ldexp(cam.sy, k),
+                                     cam.cx, cam.cy)
+        radius = None if self.radius is None else math.ldexp(self.radius, k)
+        out = GBuffer(np.ldexp(self.depth, k), cam, self.gx, self.gy, self.normals, None,
+                      radius)
+        if self.normals is None and "normals" in self._cache:
+            out._cache["normals"] = self._cache["normals"]
+        return out
+
     def crop_inner(self) -> "GBuffer":
         """The inner image as a G-buffer without guard band."""
         rs, cs = self.inner
@@ -270,6 +286,37 @@ def scale_exponent(depth) -> int:
     if d.size == 0:
         return 0
     return int(np.frexp(float(np.median(d)))[1])
+
+
+# An orthographic pixel may be at most this many times larger or smaller than the
+# scene's median depth (beyond it the scene is flat, or a needle, to float64).
+ORTHO_PIXEL_RANGE = 1e12
+
+
+def unit_scale(gbuffer: GBuffer, settings):
+    """``(gbuffer, settings)`` scaled by a power of two so that the median finite depth is
+    about 1, with the falloff radius scaled alike.
+
+    Obscurance is scale invariant (depth, radius and an orthographic pixel size times the
+    same factor leave it unchanged) and a power-of-two factor is exact in floating point,
+    so this changes no result; it keeps squares and cross products inside float64 for
+    scenes modelled at 1e-150 or 1e150. Both implementations call it first. A user
+    falloff function is not rescaled (it is a function of distance as given): such
+    settings are returned as they are. An orthographic pixel more than
+    :data:`ORTHO_PIXEL_RANGE` times larger or smaller than the median depth is refused."""
+    k = scale_exponent(gbuffer.depth)
+    cam = gbuffer.camera
+    if not cam.is_perspective:
+        ratio = max(cam.sx, cam.sy) / math.ldexp(1.0, k)
+        if not 1.0 / ORTHO_PIXEL_RANGE <= ratio <= ORTHO_PIXEL_RANGE:
+            raise ValueError(f"the orthographic pixel size ({max(cam.sx, cam.sy):g}) is "
+                             f"{ratio:.3g} times the scene's median depth: at most "
+                             f"{ORTHO_PIXEL_RANGE:g} times larger or smaller is supported")
+    if k == 0 or settings.radius is None:
+        return gbuffer, settings
+    if getattr(settings.falloff_fn, "_func", None) is not None:
+        return gbuffer, settings
+    return gbuffer.scaled(-k), settings.replace(radius=math.ldexp(settings.radius, -k))
 
 
 def normals_from_depth(depth, camera: Camera) -> np.ndarray:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..gbuffer import GBuffer
+from ..gbuffer import GBuffer, unit_scale
 from ..settings import METHODS, Settings
 from .dense import dense_march, start_state
 from .farfield import far_field
@@ -54,6 +54,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     settings = settings or Settings()
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    gbuffer, settings = unit_scale(gbuffer, settings)   # exact; see gbuffer.unit_scale
     rec = receivers(gbuffer)
     n = settings.directions
     alphas = directions(n)
