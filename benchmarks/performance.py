@@ -15,13 +15,21 @@ Everything in one process and one run, so that the ratios hold on a noisy machin
 5. The NumPy reference (one run, by default at 320x180: at 720p it takes many minutes),
    the ratio to the fast path on the same frame in the same run.
 6. The whole command ``ssffao ao G.npz --out AO.npy`` end to end, in a child process with
-   the warm kernel cache (imports, load, compute, write).
+   the warm kernel cache (imports, load, compute, write), and its peak resident memory.
+7. ``--baseline DIR``: a git worktree of an earlier commit (the one a speed-up is measured
+   against), timed in a child process in the same run (ours and mipmap, full and
+   far-only), so that every ratio is between two runs on one machine at one time.
+8. Far field alone, the skips on and off, the linear falloff, the radius at R/4 and 4R,
+   and the two-thread ceiling of the machine (a trivially parallel kernel).
+9. ``--memory-sizes``: peak resident memory and time of one frame per size, each in a
+   child process, and the bytes per inner pixel above ``import ssffao``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -56,6 +64,89 @@ print(json.dumps(dict(imports=t1 - t0, first=t3 - t2, second=t4 - t3)))
 """
 
 
+_BASE_CHILD = r"""
+import sys, time, json, statistics
+from ssffao.gbuffer import load_gbuffer
+from ssffao.settings import Settings
+from ssffao.fast.combine import ambient_obscurance
+g = load_gbuffer(sys.argv[1]); r = float(sys.argv[2]); reps = int(sys.argv[3])
+out = {}
+for name, kw, m in [("ours N=16", {}, "ssffao"), ("ours N=16 far-only", dict(far_only=True), "ssffao"),
+                    ("mipmap N=16", {}, "mipmap"), ("mipmap N=16 far-only", dict(far_only=True), "mipmap")]:
+    s = Settings(radius=r, directions=16, **kw)
+    ambient_obscurance(g, s, method=m)
+    ts = []
+    for _ in range(reps if name == "ours N=16" else 1):
+        t = time.perf_counter(); res = ambient_obscurance(g, s, method=m); ts.append(time.perf_counter() - t)
+    out[name] = dict(median_s=statistics.median(ts), runs_s=ts, mean_a=float(res.obscurance.mean()))
+    if name == "ours N=16":
+        import numpy as np
+        np.save(sys.argv[4], res.obscurance)
+    print(name, ts, file=sys.stderr, flush=True)
+print(json.dumps(out))
+"""
+
+_RSS_CHILD = r"""
+import sys, time, json, resource, subprocess
+t = time.perf_counter()
+subprocess.run(sys.argv[1:], check=True, capture_output=True)
+print(json.dumps(dict(seconds=time.perf_counter() - t,
+                      peak_rss_mb=resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)))
+"""
+
+_SIZE_CHILD = r"""
+import sys, time, json, resource
+import ssffao
+from ssffao.evaluation import scene_gbuffer
+from ssffao.settings import Settings
+from ssffao.fast.combine import ambient_obscurance
+base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+w, h = (int(x) for x in sys.argv[2].split("x"))
+g = scene_gbuffer(sys.argv[1], size=(w, h))
+loaded = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+t = time.perf_counter(); ambient_obscurance(g, Settings(radius=g.radius)); dt = time.perf_counter() - t
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps(dict(size=[w, h], import_mb=base, loaded_mb=loaded, peak_mb=peak, first_call_s=dt)))
+"""
+
+_CEILING = None
+
+
+def _thread_ceiling():
+    """1 -> all threads speed-up of a trivially parallel kernel (no shared data, no
+    memory traffic): the most this machine's cores give any kernel."""
+    global _CEILING
+    if _CEILING is None:
+        @numba.njit(parallel=True, cache=False)
+        def spin(n):
+            out = np.empty(64)
+            for i in numba.prange(64):
+                x = 0.0
+                for k in range(n):
+                    x = math.sqrt(x + k)
+                out[i] = x
+            return out
+        _CEILING = spin
+    spin = _CEILING
+    spin(10)
+    n_all = numba.get_num_threads()
+    res = {}
+    for n in (1, n_all):
+        numba.set_num_threads(n)
+        ts = []
+        for _ in range(3):
+            t = time.perf_counter(); spin(3_000_000); ts.append(time.perf_counter() - t)
+        res[n] = min(ts)
+    numba.set_num_threads(n_all)
+    return res[1] / res[n_all]
+
+
+def _rss_of(cmd):
+    out = subprocess.run([sys.executable, "-c", _RSS_CHILD] + cmd, capture_output=True,
+                         text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def _child(gpath, radius, cache_dir):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
     out = subprocess.run([sys.executable, "-c", _CHILD, str(gpath), repr(radius)], env=env,
@@ -83,6 +174,12 @@ def main(argv=None):
     ap.add_argument("--reference-size", default="320x180",
                     help="inner size at which the NumPy reference is timed against the fast "
                          "path (default 320x180; the frame size takes many minutes)")
+    ap.add_argument("--baseline", default=None,
+                    help="a git worktree of the commit to measure the speed-up against")
+    ap.add_argument("--baseline-cache", default=None,
+                    help="NUMBA_CACHE_DIR for the baseline's kernels (kept between runs)")
+    ap.add_argument("--memory-sizes", default="320x180,1280x720,1920x1080",
+                    help="inner sizes for the memory table ('' for none)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "performance.md"))
     ap.add_argument("--json", default=str(ROOT / "docs" / "performance.json"))
     args = ap.parse_args(argv)
@@ -142,12 +239,61 @@ def main(argv=None):
         numba.set_num_threads(n_all)
         res["threads"] = {str(k): v for k, v in thr.items()}
 
+        res["thread_ceiling"] = _thread_ceiling()
+        log(f"  trivially parallel kernel: {res['thread_ceiling']:.2f}x on {n_all} threads")
+
+        # 8. far field alone, skips, falloffs, radius
+        base16 = med["ours N=16"]
+        variants = [
+            ("ours N=16 far-only", s16.replace(far_only=True), "ssffao"),
+            ("mipmap N=16 far-only", s16.replace(far_only=True), "mipmap"),
+            ("ours N=16 skip_unreachable off", s16.replace(skip_unreachable=False), "ssffao"),
+            ("ours N=16 linear", s16.replace(falloff="linear"), "ssffao"),
+            ("ours N=16 linear, skip_unreachable off",
+             s16.replace(falloff="linear", skip_unreachable=False), "ssffao"),
+            ("ours N=16 R/4", s16.replace(radius=g.radius / 4), "ssffao"),
+            ("ours N=16 4R", s16.replace(radius=g.radius * 4), "ssffao"),
+        ]
+        res["variants"] = {}
+        for name, s, m in variants:
+            _timed(g, s, m)
+            ts = [_timed(g, s, m)[0] for _ in range(2)]
+            dt, out = _timed(g, s, m)
+            ts.append(dt)
+            res["variants"][name] = dict(median_s=statistics.median(ts), runs_s=ts,
+                                         stats=out.stats)
+            log(f"  {name}: {statistics.median(ts):.2f} s")
+        # ours N=16 once more, after the variants: the machine's drift over the run
+        res["ours16_again_s"] = statistics.median(_timed(g, s16)[0] for _ in range(2))
+        log(f"  ours N=16 again: {res['ours16_again_s']:.2f} s (first {base16:.2f} s)")
+
         # 6. the command end to end (warm kernel cache of this process's configuration)
-        t = time.perf_counter()
-        subprocess.run(["ssffao", "ao", str(gpath), "--out", str(Path(tmp) / "ao.npy"),
-                        "--radius", repr(g.radius)], check=True, capture_output=True)
-        res["command_s"] = time.perf_counter() - t
-        log(f"  ssffao ao: {res['command_s']:.2f} s")
+        cmd = ["ssffao", "ao", str(gpath), "--out", str(Path(tmp) / "ao.npy"),
+               "--radius", repr(g.radius), "--quiet"]
+        r6 = _rss_of(cmd)
+        res["command_s"] = r6["seconds"]
+        res["command_peak_rss_mb"] = r6["peak_rss_mb"]
+        log(f"  ssffao ao: {res['command_s']:.2f} s, peak RSS {r6['peak_rss_mb']:.0f} MB")
+
+        # 7. the starting commit, same machine, same run
+        if args.baseline:
+            bdir = Path(args.baseline).resolve()
+            cache = Path(args.baseline_cache or Path(tmp) / "numba-base")
+            env = dict(os.environ, PYTHONPATH=str(bdir), NUMBA_CACHE_DIR=str(cache),
+                       SSFFAO_KERNEL_CACHE=str(cache))
+            ao_path = Path(tmp) / "base_ao.npy"
+            rev = subprocess.run(["git", "-C", str(bdir), "rev-parse", "--short", "HEAD"],
+                                 capture_output=True, text=True).stdout.strip()
+            out = subprocess.run([sys.executable, "-c", _BASE_CHILD, str(gpath), repr(g.radius),
+                                  str(max(2, args.repeats - 1)), str(ao_path)], env=env,
+                                 capture_output=True, text=True, check=True)
+            base = json.loads(out.stdout.strip().splitlines()[-1])
+            now = fast_ao(g, s16).obscurance
+            then = np.load(ao_path)
+            res["baseline"] = dict(commit=rev, methods=base,
+                                   ao_maxdiff=float(np.max(np.abs(now - then))),
+                                   ao_meandiff=float(np.mean(np.abs(now - then))))
+            log(f"  baseline {rev}: {base}")
 
     # 5. the NumPy reference, once (at --reference-size: at 720p it takes many minutes)
     if not args.no_reference:
@@ -164,6 +310,15 @@ def main(argv=None):
         res["reference_maxdiff"] = float(np.nanmax(np.abs(ref.obscurance - out.obscurance)))
         log(f"  reference {res['reference_s']:.1f} s vs fast {dt:.2f} s, max |diff| "
             f"{res['reference_maxdiff']:.2e}")
+
+    # 9. memory per size, each in its own process
+    res["memory"] = []
+    for size in [x for x in args.memory_sizes.split(",") if x]:
+        out = subprocess.run([sys.executable, "-c", _SIZE_CHILD, scene, size],
+                             capture_output=True, text=True, check=True)
+        row = json.loads(out.stdout.strip().splitlines()[-1])
+        res["memory"].append(row)
+        log(f"  memory {size}: {row}")
 
     res["machine"] = dict(machine_info(), date=info0["date"], loadavg=info0["loadavg"],
                           loadavg_end=machine_info()["loadavg"])
@@ -245,10 +400,101 @@ def markdown(r) -> str:
         f"| `import ssffao` and its kernels | {c['imports_s']:.2f} s |",
         "",
     ]
+    lines += _more_tables(r)
     analysis = Path(__file__).with_name("performance_analysis.md")
     if analysis.exists():
         lines += [analysis.read_text().rstrip(), ""]
     return "\n".join(lines)
+
+
+def _verdict(ok):
+    return "met" if ok else "**missed**"
+
+
+def _more_tables(r) -> list:
+    m = r["methods"]
+    o16 = m["ours N=16"]["median_s"]
+    o32 = m["ours N=32"]["median_s"]
+    mm = m["mipmap N=16"]["median_s"]
+    var = r.get("variants", {})
+    vt = lambda k: var[k]["median_s"] if k in var else float("nan")  # noqa: E731
+    lines = []
+    b = r.get("baseline")
+    if b:
+        bm = b["methods"]
+        lines += [
+            f"## Against the starting commit `{b['commit']}` (same machine, same run)",
+            "",
+            "| configuration | starting commit s | now s | speed-up |",
+            "|---|---|---|---|",
+        ]
+        now = {"ours N=16": o16, "mipmap N=16": mm,
+               "ours N=16 far-only": vt("ours N=16 far-only"),
+               "mipmap N=16 far-only": vt("mipmap N=16 far-only")}
+        for k, v in bm.items():
+            lines.append(f"| {k} | {v['median_s']:.2f} | {now[k]:.2f} | {v['median_s'] / now[k]:.2f}x |")
+        lines += ["",
+                  f"The same answer: ours N=16 A now against the starting commit's, max "
+                  f"|difference| {b['ao_maxdiff']:.1e}, mean {b['ao_meandiff']:.1e} over "
+                  f"{r['methods']['ours N=16']['stats']['receivers']:,} receivers.", ""]
+    if var:
+        lines += ["## Variants (ours N=16 unless named; medians of 3)", "",
+                  "| configuration | s | x ours N=16 | far-field samples per rec-dir | raises per rec-dir |",
+                  "|---|---|---|---|---|"]
+        for k, v in var.items():
+            st = v["stats"]
+            lines.append(f"| {k} | {v['median_s']:.2f} | {v['median_s'] / o16:.2f} | "
+                         f"{_per(st, 'far_samples', 32 if 'N=32' in k else 16):.1f} | "
+                         f"{_per(st, 'raises', 16):.1f} |")
+        lines += ["", f"Ours N=16 timed again after the variants: {r['ours16_again_s']:.2f} s "
+                  f"(first {o16:.2f} s): the drift of the machine over the run.", ""]
+    mem = r.get("memory", [])
+    if mem:
+        lines += ["## Memory (one frame per process, ours N=16, first call with cached kernels)",
+                  "", "| inner size | peak RSS MB | after import MB | bytes per inner pixel above import | first call s |",
+                  "|---|---|---|---|---|"]
+        for row in mem:
+            w, h = row["size"]
+            per = (row["peak_mb"] - row["import_mb"]) * 2 ** 20 / (w * h)
+            lines.append(f"| {w}x{h} | {row['peak_mb']:.0f} | {row['import_mb']:.0f} | "
+                         f"{per:.0f} | {row['first_call_s']:.1f} |")
+        lines.append("")
+    thr = r["threads"]
+    t1, tn = thr.get("1"), thr[max(thr, key=int)]
+    ceiling = r.get("thread_ceiling")
+    peak720 = next((x["peak_mb"] for x in mem if x["size"] == [1280, 720]), None)
+    lines += ["## Targets", "", "| target | measured | |", "|---|---|---|",
+              f"| ours N=16 at most 2.0 s per 720p frame | {o16:.2f} s | {_verdict(o16 <= 2.0)} |",
+              f"| ours N=32 at most 4.5 s | {o32:.2f} s | {_verdict(o32 <= 4.5)} |",
+              f"| far-only ours N=16 at most 1.0 s | {vt('ours N=16 far-only'):.2f} s | "
+              f"{_verdict(vt('ours N=16 far-only') <= 1.0)} |",
+              f"| far-only ours no slower than far-only mipmap | "
+              f"{vt('ours N=16 far-only') / vt('mipmap N=16 far-only'):.2f}x mipmap | "
+              f"{_verdict(vt('ours N=16 far-only') <= vt('mipmap N=16 far-only'))} |",
+              f"| proxy at most 0.2 s | {r['stages']['proxy']:.2f} s | {_verdict(r['stages']['proxy'] <= 0.2)} |",
+              f"| slice weights at most 0.1 s | {r['stages']['weights']:.2f} s | "
+              f"{_verdict(r['stages']['weights'] <= 0.1)} |",
+              f"| setup at most 0.1 s | {r['stages']['setup']:.2f} s | {_verdict(r['stages']['setup'] <= 0.1)} |"]
+    if peak720 is not None:
+        lines.append(f"| peak RSS at 1280x720 at most 400 MB | {peak720:.0f} MB | {_verdict(peak720 <= 400)} |")
+    sk = vt("ours N=16 skip_unreachable off")
+    lsk = vt("ours N=16 linear, skip_unreachable off")
+    lin = vt("ours N=16 linear")
+    lines += [
+        f"| skip_unreachable on at most 3% slower than off (rational / linear) | "
+        f"{o16 / sk:.2f}x / {lin / lsk:.2f}x | {_verdict(o16 <= 1.03 * sk and lin <= 1.03 * lsk)} |",
+        f"| linear no slower than rational | {lin / o16:.2f}x | {_verdict(lin <= o16 * 1.03)} |"]
+    if t1 is not None and ceiling:
+        sp = t1 / tn
+        lines.append(f"| two threads at least 1.8x one (or the machine's ceiling) | {sp:.2f}x "
+                     f"(trivially parallel kernel: {ceiling:.2f}x) | "
+                     f"{_verdict(sp >= 1.8 or sp >= 0.95 * ceiling)} |")
+    rq, r4 = vt("ours N=16 R/4"), vt("ours N=16 4R")
+    flat = max(abs(rq / o16 - 1), abs(r4 / o16 - 1))
+    lines.append(f"| time flat in the radius (R/4, 4R within 10%) | {rq / o16:.2f}x, {r4 / o16:.2f}x | "
+                 f"{_verdict(flat <= 0.10)} |")
+    lines.append("")
+    return lines
 
 
 if __name__ == "__main__":

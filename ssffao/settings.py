@@ -98,11 +98,13 @@ class Settings:
     guard : (int, int) or None
         Override of the G-buffer's guard band ``(gx, gy)``.
     skip_sky, skip_unreachable, skip_converged : bool
-        Work skips of the fast path (SPEC 7): proxy steps over sky (sky pixels are never
-        receivers), samples, LOD levels and proxy steps beyond the falloff's support,
-        far-field marches that can no longer raise the horizon. None changes the result.
-        ``skip_unreachable`` currently tests every far-field sample and was measured
-        slower than no skip on 720p frames (docs/performance.md); turn it off for speed.
+        Work skips of the fast path: proxy steps over sky (sky pixels are never
+        receivers); with a finite-support falloff, far-field samples, LOD levels and
+        proxy steps beyond the support (the march's end is computed once per receiver
+        and direction, not tested per sample). None changes the result (to rounding).
+        ``skip_converged`` is accepted and has no effect: its bound stopped 0.3% of the
+        far-field samples of a 720p Sponza frame at a larger cost than it saved, and was
+        removed (docs/performance.md).
     """
 
     directions: int = 16

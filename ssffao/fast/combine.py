@@ -27,7 +27,7 @@ import time
 import numba
 import numpy as np
 
-from ..gbuffer import GBuffer
+from ..gbuffer import GBuffer, unit_scale
 from ..reference.combine import ObscuranceResult
 from ..reference.schedule import near_field_end  # noqa: F401 (same rule, integer form below)
 from ..reference.slices import directions
@@ -280,6 +280,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     clock = {"setup": 0.0, "proxy": 0.0, "sampling": 0.0, "weights": 0.0}
     t0 = time.perf_counter()
+    gbuffer, settings = unit_scale(gbuffer, settings)   # exact; see gbuffer.unit_scale
     rec = receivers(gbuffer)
     rows = np.ascontiguousarray(rec.rows, np.int64)
     cols = np.ascontiguousarray(rec.cols, np.int64)

@@ -287,7 +287,8 @@ class HorizonState:
     def cot(self):
         """``cot(theta_h)``: a sample with ``w . t > 0`` raises the horizon iff
         ``w . V > cot(theta_h) (w . t)``."""
-        return self.h[..., 0] / self.h[..., 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return self.h[..., 0] / self.h[..., 1]
 
     def copy(self):
         other = HorizonState.__new__(HorizonState)
@@ -397,7 +398,9 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
     w = sample - state.p
     wt = np.sum(w * state.t, axis=-1)
     wv = np.sum(w * state.v, axis=-1)
-    raise_ = active & valid & (wt > 0) & (wv > state.cot * wt)
+    # w . V > cot(theta_h) (w . t), multiplied by sin(theta_h) >= 0 (no division: the
+    # horizon may lie along V, sin = 0)
+    raise_ = active & valid & (wt > 0) & (wv * state.h[..., 1] > state.h[..., 0] * wt)
     if np.any(raise_):
         idx = np.nonzero(raise_)
         p, vv, t = state.p[idx], state.v[idx], state.t[idx]

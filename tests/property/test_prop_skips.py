@@ -93,7 +93,7 @@ def test_skips_fire():
     on = ambient_obscurance(g, s, method="ssffao")
     off = ambient_obscurance(g, s.replace(skip_sky=False, skip_unreachable=False,
                                           skip_converged=False), method="ssffao")
-    np.testing.assert_array_equal(on.obscurance, off.obscurance)
+    T.check_close(on.obscurance, off.obscurance, atol=TOL, what="skips on vs off")
     st_on, st_off = on.stats, off.stats
     assert st_on["proxy_steps_built"] < st_off["proxy_steps_built"]
     assert st_on["stopped_by_reach"] > 0
@@ -107,4 +107,4 @@ def test_wide_far_spacing_with_finite_falloff():
     s = Settings(directions=4, far_spacing=2.0, falloff="constant", radius=0.5)
     on = ambient_obscurance(g, s, method="ssffao")
     off = ambient_obscurance(g, s.replace(skip_unreachable=False), method="ssffao")
-    np.testing.assert_array_equal(on.obscurance, off.obscurance)
+    T.check_close(on.obscurance, off.obscurance, atol=TOL, what="reach skip on vs off")
