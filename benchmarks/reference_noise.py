@@ -1,4 +1,4 @@
-"""Monte Carlo noise and speed of the two ray-traced references (SPEC 5.1, 5.2).
+"""Monte Carlo noise and speed of the two ray-traced references.
 
     python benchmarks/reference_noise.py                    # Sponza if present, else courtyard
     python benchmarks/reference_noise.py --scene conference --rays 256,1024

@@ -1,4 +1,4 @@
-"""Distance falloff functions ``F(D)`` (SPEC 3).
+"""Distance falloff functions ``F(D)``.
 
 ``F(0) = 1``, ``F`` decreases to 0 and ``F(inf) = 0``. Every falloff is usable from NumPy
 (``falloff(d)``) and from Numba code (``falloff.jit()`` returns an ``@njit`` function of

@@ -1,6 +1,6 @@
 """The G-buffer: linear depth (guard band included), optional normals, camera.
 
-The ``.npz`` interchange format (SPEC 9) holds
+The ``.npz`` interchange format holds
 
 * ``depth``: ``(H, W)`` float32 or float64, linear, ``inf`` for sky, guard band included;
 * ``normals`` (optional): ``(H, W, 3)`` view-space unit normals facing the camera;
@@ -221,7 +221,7 @@ _NPZ_MEMBERS = ("depth", "normals", "fx", "fy", "sx", "sy", "cx", "cy", "gx", "g
 
 
 def save_gbuffer(path, gbuffer: GBuffer) -> None:
-    """Write a G-buffer ``.npz`` (SPEC 9) atomically (:mod:`ssffao.io.atomic`)."""
+    """Write a G-buffer ``.npz`` atomically (:mod:`ssffao.io.atomic`)."""
     from .io.atomic import atomic_target
     if not isinstance(gbuffer, GBuffer):
         raise TypeError(f"gbuffer must be a GBuffer, got {type(gbuffer).__name__}")
@@ -256,7 +256,7 @@ def load_gbuffer(path) -> GBuffer:
 
 
 def gbuffer_from_dict(data) -> GBuffer:
-    """G-buffer from a mapping with the ``.npz`` keys of SPEC 9."""
+    """G-buffer from a mapping with the ``.npz`` keys of the module docstring."""
     if "depth" not in data:
         raise ValueError(f"missing array 'depth' (members: {', '.join(sorted(data)) or 'none'})")
     cam_keys = {k: _scalar(data[k], k) for k in ("fx", "fy", "sx", "sy", "cx", "cy") if k in data}

@@ -1,4 +1,4 @@
-"""The screen-space geometry model (SPEC 4), defined once.
+"""The screen-space geometry model, defined once.
 
 Seen from the camera, the depth buffer is a height field. ssffao gives it one precise
 meaning, used by the estimators *and* the ray-traced reference so that the two agree:

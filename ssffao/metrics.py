@@ -1,4 +1,4 @@
-"""Error metrics against a reference (SPEC 7) and error images.
+"""Error metrics against a reference and error images.
 
 ``e_A`` is the mean absolute AO error over the evaluated pixels; ``e_<5%`` (``e_5``) the
 share of pixels whose absolute error is below 0.05. Both are returned as fractions.

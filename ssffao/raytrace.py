@@ -1,4 +1,4 @@
-"""Ray-traced references (SPEC 5.1 and 5.2).
+"""Ray-traced references.
 
 Both estimate, for each receiver ``p`` with normal ``n``,
 
@@ -16,7 +16,7 @@ from its own seeded stream, so results do not depend on chunking or process coun
 
 Ray origins sit a tiny distance (``1e-4`` relative) toward the camera along each
 receiver's own view ray: the segment to the camera is free by construction, whereas an
-offset along the normal can end up behind the sheet at creases (SPEC 11). Against the
+offset along the normal can end up behind the sheet at creases. Against the
 sheet, a bridging triangle at a depth discontinuity can be nearly edge-on and pass within
 ``1e-5`` of such an origin, closer than single-precision Embree resolves; so each ray is
 also tested at a short distance ``delta`` (a twentieth of a pixel's footprint, at least
@@ -282,7 +282,7 @@ def _finish(gbuffer, rows, cols, a, pixels):
 def screen_space_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 256,
                            seed: int = 0, pixels=None, processes: int | None = None,
                            progress: bool = False, return_stats: bool = False):
-    """Obscurance ``A`` by ray tracing the depth buffer's own geometry (SPEC 5.1).
+    """Obscurance ``A`` by ray tracing the depth buffer's own geometry.
 
     Parameters
     ----------
@@ -316,7 +316,7 @@ def screen_space_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 25
 def object_space_reference(gbuffer: GBuffer, mesh_view, falloff: Falloff, *, rays: int = 256,
                            seed: int = 0, pixels=None, processes: int | None = None,
                            progress: bool = False, return_stats: bool = False):
-    """Obscurance ``A`` by ray tracing the original mesh (SPEC 5.2).
+    """Obscurance ``A`` by ray tracing the original mesh.
 
     ``mesh_view`` is ``(vertices (V, 3), faces (F, 3))`` in the G-buffer's view space
     (:func:`ssffao.scenes.render.mesh_to_view` gives it). Receivers and normals come from

@@ -60,7 +60,7 @@ def test_a_fully_occluded_hemisphere_gives_one(n, rng):
 
 
 def test_weights_by_screen_angle_alone_would_be_wrong():
-    """Equal screen angles are not equal azimuths off-centre (SPEC 11): with pi/K per
+    """Equal screen angles are not equal azimuths off-centre: with pi/K per
     slice, a fully occluded hemisphere at the corner of a 62-degree view is far from 1."""
     cam = PerspectiveCamera.from_fov(62, 320, 180)
     u, v = np.array([2.0]), np.array([2.0])

@@ -1,4 +1,4 @@
-"""The dense horizon estimator (SPEC 5.3): every pixel along each direction, no proxy.
+"""The dense horizon estimator: every pixel along each direction, no proxy.
 
 From receiver ``P`` at screen point ``X_P`` the march samples the sheet
 (:func:`ssffao.geometry.sample_sheet`) at ``X_P + t e_j`` for the distances ``t`` of

@@ -48,7 +48,7 @@ Horizon update
 Marching outward, a sample ``S`` with angle ``theta_S`` below the current horizon
 ``theta_h`` (i.e. higher) raises it. The rays of ``[theta_S, theta_h]`` first hit the
 height field between the previous sample ``Q`` and ``S``; ``D(theta)`` is the exact distance
-along ``w(theta)`` to the segment ``QS`` (SPEC 11, "falloff distance"). With no previous
+along ``w(theta)`` to the segment ``QS`` (docs/ALGORITHM.md, the falloff distance). With no previous
 sample ``D = |S - P|``; after a gap (sky, no data) the previous surface is ``S``'s skirt,
 the view ray behind ``S``. The interval adds
 

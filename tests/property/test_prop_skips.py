@@ -1,4 +1,4 @@
-"""The fast path's work skips (SPEC 7) never change the result.
+"""The fast path's work skips never change the result.
 
 ``skip_sky`` (no proxy steps over sky spans), ``skip_unreachable`` (a finite-support
 falloff stops the far field where nothing can be within reach, and the LOD levels and
