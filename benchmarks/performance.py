@@ -69,8 +69,9 @@ import sys, time, json, statistics
 from ssffao.gbuffer import load_gbuffer
 from ssffao.settings import Settings
 from ssffao.fast.combine import ambient_obscurance
+import ssffao
 g = load_gbuffer(sys.argv[1]); r = float(sys.argv[2]); reps = int(sys.argv[3])
-out = {}
+out = {"_module": ssffao.__file__}
 for name, kw, m in [("ours N=16", {}, "ssffao"), ("ours N=16 far-only", dict(far_only=True), "ssffao"),
                     ("mipmap N=16", {}, "mipmap"), ("mipmap N=16 far-only", dict(far_only=True), "mipmap")]:
     s = Settings(radius=r, directions=16, **kw)
@@ -86,28 +87,35 @@ for name, kw, m in [("ours N=16", {}, "ssffao"), ("ours N=16 far-only", dict(far
 print(json.dumps(out))
 """
 
+# peak resident memory is read as VmHWM of the process itself (ru_maxrss of a child
+# process on Linux starts from its parent's at fork and would report the benchmark's own)
+_HWM = "int(open('/proc/self/status').read().split('VmHWM:')[1].split()[0]) / 1024"
 _RSS_CHILD = r"""
-import sys, time, json, resource, subprocess
+import atexit, json, sys, time
 t = time.perf_counter()
-subprocess.run(sys.argv[1:], check=True, capture_output=True)
-print(json.dumps(dict(seconds=time.perf_counter() - t,
-                      peak_rss_mb=resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)))
-"""
+def _report():
+    print(json.dumps(dict(seconds=time.perf_counter() - t, peak_rss_mb=HWM)), file=sys.stderr)
+atexit.register(_report)
+sys.argv = ["ssffao"] + sys.argv[1:]
+from ssffao.cli import main
+main()
+""".replace("HWM", _HWM)
 
 _SIZE_CHILD = r"""
-import sys, time, json, resource
+import sys, time, json
 import ssffao
 from ssffao.evaluation import scene_gbuffer
 from ssffao.settings import Settings
 from ssffao.fast.combine import ambient_obscurance
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+hwm = lambda: HWM
+base = hwm()
 w, h = (int(x) for x in sys.argv[2].split("x"))
 g = scene_gbuffer(sys.argv[1], size=(w, h))
-loaded = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+loaded = hwm()
 t = time.perf_counter(); ambient_obscurance(g, Settings(radius=g.radius)); dt = time.perf_counter() - t
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+peak = hwm()
 print(json.dumps(dict(size=[w, h], import_mb=base, loaded_mb=loaded, peak_mb=peak, first_call_s=dt)))
-"""
+""".replace("HWM", _HWM)
 
 _CEILING = None
 
@@ -141,10 +149,15 @@ def _thread_ceiling():
     return res[1] / res[n_all]
 
 
-def _rss_of(cmd):
-    out = subprocess.run([sys.executable, "-c", _RSS_CHILD] + cmd, capture_output=True,
+def _save_partial(path, res):
+    """Write what has been measured so far (a failure later loses nothing)."""
+    Path(str(path) + ".partial").write_text(json.dumps(res, indent=1, default=float))
+
+
+def _rss_of(args):
+    out = subprocess.run([sys.executable, "-c", _RSS_CHILD] + args, capture_output=True,
                          text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return json.loads(out.stderr.strip().splitlines()[-1])
 
 
 def _child(gpath, radius, cache_dir):
@@ -178,7 +191,7 @@ def main(argv=None):
                     help="a git worktree of the commit to measure the speed-up against")
     ap.add_argument("--baseline-cache", default=None,
                     help="NUMBA_CACHE_DIR for the baseline's kernels (kept between runs)")
-    ap.add_argument("--memory-sizes", default="320x180,1280x720,1920x1080",
+    ap.add_argument("--memory-sizes", default="320x180,1280x720,1920x1080,3840x2160",
                     help="inner sizes for the memory table ('' for none)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "performance.md"))
     ap.add_argument("--json", default=str(ROOT / "docs" / "performance.json"))
@@ -206,6 +219,7 @@ def main(argv=None):
             cached_first_s=warm["first"], cached_load_s=warm["first"] - warm["second"],
             imports_s=warm["imports"])
         log("compile", res["compile"])
+        _save_partial(args.json, res)
 
         # warm up this process
         fast_ao(g, s16); fast_ao(g, s32); fast_ao(g, s16, method="mipmap")
@@ -238,6 +252,7 @@ def main(argv=None):
             log(f"  {n} thread(s): {thr[n]:.2f} s")
         numba.set_num_threads(n_all)
         res["threads"] = {str(k): v for k, v in thr.items()}
+        _save_partial(args.json, res)
 
         res["thread_ceiling"] = _thread_ceiling()
         log(f"  trivially parallel kernel: {res['thread_ceiling']:.2f}x on {n_all} threads")
@@ -255,20 +270,26 @@ def main(argv=None):
             ("ours N=16 4R", s16.replace(radius=g.radius * 4), "ssffao"),
         ]
         res["variants"] = {}
+        # each variant alternates with ours N=16 (two rounds), so that its ratio holds while
+        # the machine drifts
         for name, s, m in variants:
             _timed(g, s, m)
-            ts = [_timed(g, s, m)[0] for _ in range(2)]
-            dt, out = _timed(g, s, m)
-            ts.append(dt)
+            ts, refs = [], []
+            for _ in range(2):
+                refs.append(_timed(g, s16)[0])
+                dt, out = _timed(g, s, m)
+                ts.append(dt)
             res["variants"][name] = dict(median_s=statistics.median(ts), runs_s=ts,
+                                         ours16_s=refs, ratio=sum(ts) / sum(refs),
                                          stats=out.stats)
-            log(f"  {name}: {statistics.median(ts):.2f} s")
+            log(f"  {name}: {ts} (ours N=16 beside it {refs})")
         # ours N=16 once more, after the variants: the machine's drift over the run
         res["ours16_again_s"] = statistics.median(_timed(g, s16)[0] for _ in range(2))
         log(f"  ours N=16 again: {res['ours16_again_s']:.2f} s (first {base16:.2f} s)")
+        _save_partial(args.json, res)
 
         # 6. the command end to end (warm kernel cache of this process's configuration)
-        cmd = ["ssffao", "ao", str(gpath), "--out", str(Path(tmp) / "ao.npy"),
+        cmd = ["ao", str(gpath), "--out", str(Path(tmp) / "ao.npy"),
                "--radius", repr(g.radius), "--quiet"]
         r6 = _rss_of(cmd)
         res["command_s"] = r6["seconds"]
@@ -286,8 +307,11 @@ def main(argv=None):
                                  capture_output=True, text=True).stdout.strip()
             out = subprocess.run([sys.executable, "-c", _BASE_CHILD, str(gpath), repr(g.radius),
                                   str(max(2, args.repeats - 1)), str(ao_path)], env=env,
-                                 capture_output=True, text=True, check=True)
+                                 capture_output=True, text=True, check=True, cwd=str(bdir))
             base = json.loads(out.stdout.strip().splitlines()[-1])
+            module = base.pop("_module")
+            if not Path(module).resolve().is_relative_to(bdir):
+                raise RuntimeError(f"the baseline child imported {module}, not {bdir}")
             now = fast_ao(g, s16).obscurance
             then = np.load(ao_path)
             res["baseline"] = dict(commit=rev, methods=base,
@@ -418,6 +442,7 @@ def _more_tables(r) -> list:
     mm = m["mipmap N=16"]["median_s"]
     var = r.get("variants", {})
     vt = lambda k: var[k]["median_s"] if k in var else float("nan")  # noqa: E731
+    vr = lambda k: var[k]["ratio"] if k in var else float("nan")  # noqa: E731
     lines = []
     b = r.get("baseline")
     if b:
@@ -438,12 +463,13 @@ def _more_tables(r) -> list:
                   f"|difference| {b['ao_maxdiff']:.1e}, mean {b['ao_meandiff']:.1e} over "
                   f"{r['methods']['ours N=16']['stats']['receivers']:,} receivers.", ""]
     if var:
-        lines += ["## Variants (ours N=16 unless named; medians of 3)", "",
-                  "| configuration | s | x ours N=16 | far-field samples per rec-dir | raises per rec-dir |",
-                  "|---|---|---|---|---|"]
+        lines += ["## Variants (ours N=16 unless named; two runs, each beside a run of ours N=16)", "",
+                  "| configuration | s | ours N=16 beside it s | x ours N=16 | far-field samples per rec-dir | raises per rec-dir |",
+                  "|---|---|---|---|---|---|"]
         for k, v in var.items():
             st = v["stats"]
-            lines.append(f"| {k} | {v['median_s']:.2f} | {v['median_s'] / o16:.2f} | "
+            lines.append(f"| {k} | " + ", ".join(f"{x:.2f}" for x in v["runs_s"]) + " | "
+                         + ", ".join(f"{x:.2f}" for x in v["ours16_s"]) + f" | {v['ratio']:.2f} | "
                          f"{_per(st, 'far_samples', 32 if 'N=32' in k else 16):.1f} | "
                          f"{_per(st, 'raises', 16):.1f} |")
         lines += ["", f"Ours N=16 timed again after the variants: {r['ours16_again_s']:.2f} s "
@@ -469,29 +495,30 @@ def _more_tables(r) -> list:
               f"| far-only ours N=16 at most 1.0 s | {vt('ours N=16 far-only'):.2f} s | "
               f"{_verdict(vt('ours N=16 far-only') <= 1.0)} |",
               f"| far-only ours no slower than far-only mipmap | "
-              f"{vt('ours N=16 far-only') / vt('mipmap N=16 far-only'):.2f}x mipmap | "
-              f"{_verdict(vt('ours N=16 far-only') <= vt('mipmap N=16 far-only'))} |",
+              f"{vr('ours N=16 far-only') / vr('mipmap N=16 far-only'):.2f}x mipmap | "
+              f"{_verdict(vr('ours N=16 far-only') <= vr('mipmap N=16 far-only'))} |",
               f"| proxy at most 0.2 s | {r['stages']['proxy']:.2f} s | {_verdict(r['stages']['proxy'] <= 0.2)} |",
               f"| slice weights at most 0.1 s | {r['stages']['weights']:.2f} s | "
               f"{_verdict(r['stages']['weights'] <= 0.1)} |",
               f"| setup at most 0.1 s | {r['stages']['setup']:.2f} s | {_verdict(r['stages']['setup'] <= 0.1)} |"]
     if peak720 is not None:
         lines.append(f"| peak RSS at 1280x720 at most 400 MB | {peak720:.0f} MB | {_verdict(peak720 <= 400)} |")
-    sk = vt("ours N=16 skip_unreachable off")
-    lsk = vt("ours N=16 linear, skip_unreachable off")
-    lin = vt("ours N=16 linear")
+    # ratios from the paired runs (each variant beside ours N=16)
+    sk = vr("ours N=16 skip_unreachable off")
+    lsk = vr("ours N=16 linear, skip_unreachable off")
+    lin = vr("ours N=16 linear")
     lines += [
         f"| skip_unreachable on at most 3% slower than off (rational / linear) | "
-        f"{o16 / sk:.2f}x / {lin / lsk:.2f}x | {_verdict(o16 <= 1.03 * sk and lin <= 1.03 * lsk)} |",
-        f"| linear no slower than rational | {lin / o16:.2f}x | {_verdict(lin <= o16 * 1.03)} |"]
+        f"{1 / sk:.2f}x / {lin / lsk:.2f}x | {_verdict(1 <= 1.03 * sk and lin <= 1.03 * lsk)} |",
+        f"| linear no slower than rational | {lin:.2f}x | {_verdict(lin <= 1.03)} |"]
     if t1 is not None and ceiling:
         sp = t1 / tn
         lines.append(f"| two threads at least 1.8x one (or the machine's ceiling) | {sp:.2f}x "
                      f"(trivially parallel kernel: {ceiling:.2f}x) | "
                      f"{_verdict(sp >= 1.8 or sp >= 0.95 * ceiling)} |")
-    rq, r4 = vt("ours N=16 R/4"), vt("ours N=16 4R")
-    flat = max(abs(rq / o16 - 1), abs(r4 / o16 - 1))
-    lines.append(f"| time flat in the radius (R/4, 4R within 10%) | {rq / o16:.2f}x, {r4 / o16:.2f}x | "
+    rq, r4 = vr("ours N=16 R/4"), vr("ours N=16 4R")
+    flat = max(abs(rq - 1), abs(r4 - 1))
+    lines.append(f"| time flat in the radius (R/4, 4R within 10%) | {rq:.2f}x, {r4:.2f}x | "
                  f"{_verdict(flat <= 0.10)} |")
     lines.append("")
     return lines
