@@ -1,0 +1,36 @@
+"""Tolerances of the kit: how closely an implementation must agree with the NumPy
+reference, and the false occlusion each method shows on a plane (measured)."""
+
+from __future__ import annotations
+
+AO_ATOL = 1e-9
+"""Absolute AO tolerance of an implementation against the NumPy reference."""
+
+# Worst false occlusion of a plane measured over a large sweep (tests/property/README.md),
+# with headroom; keys (method, views). Dense is exact to rounding.
+PLANE_TOLERANCE = {
+    ("dense", 1): 1e-9,
+    ("sparse", 1): 1e-9,
+    ("ssffao", 1): 3e-3,
+    ("ssffao", 2): 1e-1,
+    ("mipmap", 1): 1e-1,
+}
+"""Largest false occlusion ``A`` on a plane (seen >= 5 degrees above grazing) with any
+settings of :func:`settings` that keep a near field of at least 8 px (``far_only`` off).
+Measured by ``tests/property/plane_sweep.py`` (300 planes, fast path): ssffao one view
+3.2e-4 (1.0e-3 in a later CI search: N = 16, B0 = 1), two views 6.2e-2 (a 43 degree tilt
+with 14-step bins), mipmap 1.7e-2 (6.2e-2 in a later CI search: B0 = 3, N = 4), sparse and
+dense 0 to rounding. Without a near field the proxy sits over the receiver's own
+neighbourhood and reaches A = 0.13 (one view), 0.18 (two views), 0.35 (mipmap): the
+near field is part of the method, not an option of the proxy."""
+
+PLANE_TOLERANCE_DEFAULT = {
+    ("dense", 1): 1e-9,
+    ("sparse", 1): 1e-9,
+    ("ssffao", 1): 1e-3,
+    ("ssffao", 2): 3e-3,
+    ("mipmap", 1): 1.5e-2,
+}
+"""The same with the default :class:`~ssffao.settings.Settings` (N = 16, B0 = 10, near
+radius 16 px, tilt 15 degrees for two views): measured 2.2e-4 (one view), 1.1e-3 (two
+views), 6.6e-3 (mipmap)."""
