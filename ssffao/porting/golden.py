@@ -1,0 +1,473 @@
+"""Golden vectors: small G-buffers with their settings and the NumPy reference's output of
+every stage, shipped with the package (``ssffao/porting/data``) for a port to compare its
+own stages against, stage by stage.
+
+Cases
+-----
+============  ===========================================================================
+case          what it exercises
+============  ===========================================================================
+plane         perspective, anisotropic focal lengths, a tilted plane; one view, LOD,
+              rational falloff
+step          perspective, a diagonal step and a box; two views (tilt 20), linear
+              falloff, wide sector windows
+ortho_bumps   orthographic, anisotropic pixels, a bumpy patch; LOD off, uniform near
+              field (``near_exact`` off, step 1.5), smoothstep falloff, 2 nodes
+sky_edge      perspective, a slanted sky edge and sky holes; no near field
+              (``near_radius`` 0), exponential falloff, ``far_spacing`` 0.8
+pit           perspective, a square pit; far field only (from 1 px), constant falloff
+              of large radius, endpoint falloff distance, 8 nodes
+============  ===========================================================================
+
+Every case has ``N = 8`` half-directions and stores the proxy of orientation ``k = 3``
+(``alpha = 135`` degrees, whose sweep grid starts at a negative line and a negative step,
+so that its first bin index ``floor(m0 / B0)`` catches a truncating division). Median
+depths lie in ``[0.5, 1)``, so the reference's power-of-two unit scaling is the identity
+and the stored arrays are in the stored units.
+
+Arrays (``<case>.npz``)
+-----------------------
+``n`` receivers are the inner non-sky pixels in row-major order; ``j`` indexes the
+half-directions ``alpha_j = 2 pi j / N``.
+
+* inputs: ``depth (H, W)`` float64 (``inf``: sky; guard band included) and ``normals
+  (H, W, 3)`` (the normals the reference used, reconstructed from depth: a port may take
+  them as given normals and so test its stages apart from its normal reconstruction).
+  Camera, guard band and settings are in ``manifest.json``.
+* stage 1: ``rec_rows, rec_cols (n,)`` int64 (whole-buffer pixel indices).
+* stage 2: ``frame_c, frame_s (N, n)``: the normal's in-plane components ``c = n . V``,
+  ``s = n . t``; ``weights (N, n)``: the azimuthal widths ``W_j``.
+* stage 4 (orientation ``k = 3``): ``grid`` = ``(line0, n_lines, m0, n_steps)``,
+  ``proxy_k0 (L,)`` and per level ``l``: ``proxy{l}_valid (n_lines, nb)``,
+  ``proxy{l}_points (n_lines, nb, 2)`` (compared where valid), ``proxy{l}_support``
+  (two views), ``proxy{l}_sums (n_lines + 1, nb, 2)``, ``proxy{l}_counts (n_lines + 1,
+  nb)``.
+* stage 3: ``integral_near (N, n)``: ``I_j`` after the near field.
+* stage 5: ``integral (N, n)``: ``I_j`` after the far field (the total).
+* stage 6: ``ao_far``, ``ao (H', W')``: ``A_far`` and ``A``.
+
+Tolerances (``manifest.json``, per array): receivers, grid, valid flags and counts exact;
+frames and weights ``1e-12``; proxy points, supports and sums ``1e-10`` absolute plus
+``1e-10`` relative; integrals and AO ``1e-9`` (:data:`ssffao.testing.AO_ATOL`). They are
+for a float64 port; a float32 port must measure and state its own (docs/ALGORITHM.md).
+
+Comparing a port
+----------------
+The port writes any of these arrays, under the same names and shapes, to
+``PORT_DIR/<case>.npz`` (``ao`` at least), then::
+
+    python -m ssffao.porting.golden --check PORT_DIR
+
+or calls :func:`check_port` (or :func:`check_arrays` with a dict). Stages are compared in
+pipeline order (receivers, slices, proxy, near field, far field, combination); the report
+names, for the first array out of tolerance, its case, stage and array, the first index
+that differs and both values, and the command exits with status 1. ``--list`` prints the
+cases; ``--write`` regenerates the data from the reference (deterministic).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..camera import OrthographicCamera, PerspectiveCamera, camera_from_dict
+from ..gbuffer import GBuffer, unit_scale
+from ..settings import Settings
+
+__all__ = ["DATA_DIR", "CASES", "ORIENTATION", "case_inputs", "record", "write", "load",
+           "load_manifest", "stored_inputs", "check_arrays", "check_port", "fast_arrays",
+           "main"]
+
+DATA_DIR = Path(__file__).with_name("data")
+ORIENTATION = 3
+_FORMAT = 1
+
+
+def _grid(shape):
+    h, w = shape
+    r, c = np.mgrid[0:h, 0:w].astype(np.float64)
+    return c + 0.5, r + 0.5
+
+
+def _plane():
+    from ..testing import plane_depth
+    cam = PerspectiveCamera(17.0, 15.0, 9.4, 7.7)
+    n = np.array([0.35, -0.25, 1.0])
+    depth = plane_depth(cam, (16, 18), n / np.linalg.norm(n), 0.75)
+    s = Settings(directions=8, b0=3, near_radius=4.0, falloff="rational", radius=0.4)
+    return depth, cam, (2, 2), s
+
+
+def _step():
+    cam = PerspectiveCamera(16.0, 16.0, 9.0, 9.0)
+    u, v = _grid((18, 18))
+    depth = np.where(0.6 * u + 0.8 * v > 11.0, 0.55, 0.8)
+    depth[4:9, 11:16] = 0.45
+    s = Settings(directions=8, b0=2, views=2, view_tilt_deg=20.0, near_radius=3.0,
+                 falloff="linear", radius=0.5, sector_scale=1.5)
+    return depth, cam, (2, 2), s
+
+
+def _ortho_bumps():
+    cam = OrthographicCamera(0.04, 0.05, 10.3, 8.2)
+    u, v = _grid((16, 20))
+    depth = 0.75 + 0.08 * np.sin(0.7 * u) * np.cos(0.5 * v) + 0.05 * np.sin(0.3 * (u + v))
+    s = Settings(directions=8, b0=2, lod=False, near_radius=2.5, near_exact=False,
+                 near_step=1.5, falloff="smoothstep", radius=0.3, quadrature=2)
+    return depth, cam, (1, 1), s
+
+
+def _sky_edge():
+    cam = PerspectiveCamera(14.0, 14.0, 8.5, 7.5)
+    u, v = _grid((16, 16))
+    depth = 0.7 + 0.1 * v / 16
+    depth[3:7, 4:8] = 0.5
+    depth = np.where(u + 0.5 * v > 17.0, np.inf, depth)
+    depth[5, 11] = depth[10, 3] = np.inf
+    s = Settings(directions=8, b0=2, near_radius=0.0, falloff="exponential", radius=0.3,
+                 far_spacing=0.8)
+    return depth, cam, (2, 2), s
+
+
+def _pit():
+    cam = PerspectiveCamera(15.0, 15.0, 8.0, 8.0)
+    depth = np.full((16, 16), 0.6)
+    depth[5:11, 5:11] = 0.95
+    s = Settings(directions=8, b0=2, far_only=True, near_radius=1.0, falloff="constant",
+                 radius=10.0,
+                 quadrature=8, falloff_distance="endpoint")
+    return depth, cam, (2, 2), s
+
+
+CASES = {"plane": _plane, "step": _step, "ortho_bumps": _ortho_bumps, "sky_edge": _sky_edge,
+         "pit": _pit}
+
+
+def case_inputs(name: str):
+    """``(GBuffer, Settings)`` of case ``name``, built from its formulas (normals
+    reconstructed from depth and attached explicitly)."""
+    if name not in CASES:
+        raise ValueError(f"unknown golden case {name!r}; choose one of {', '.join(CASES)}")
+    depth, cam, (gx, gy), s = CASES[name]()
+    g = GBuffer(np.asarray(depth, np.float64), cam, gx, gy)
+    return GBuffer(g.depth, cam, gx, gy, g.view_normals()), s
+
+
+def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION) -> dict:
+    """The reference's arrays of every stage (see the module docstring) for
+    ``method="ssffao"``; the proxy of ``orientation``."""
+    from ..reference.farfield import far_field
+    from ..reference.nearfield import near_field
+    from ..reference.dense import start_state
+    from ..reference.proxy import build_proxy
+    from ..reference.receivers import receivers
+    from ..reference.slices import directions, obscurance, receiver_frame, slice_weights
+    g2, _ = unit_scale(gbuffer, settings)
+    if g2 is not gbuffer:
+        raise ValueError("golden cases need a median depth in [0.5, 1) (no unit scaling)")
+    cam = gbuffer.camera
+    rec = receivers(gbuffer)
+    n = settings.directions
+    alphas = directions(n)
+    out = {"depth": np.asarray(gbuffer.depth, np.float64),
+           "normals": np.asarray(gbuffer.view_normals(), np.float64),
+           "rec_rows": rec.rows.astype(np.int64), "rec_cols": rec.cols.astype(np.int64)}
+    fc = np.zeros((n, len(rec)))
+    fs = np.zeros((n, len(rec)))
+    for j in range(n):
+        *_, fc[j], fs[j] = receiver_frame(cam, alphas[j], rec.u, rec.v, rec.depth, rec.normal)
+    out["frame_c"], out["frame_s"] = fc, fs
+    out["weights"] = slice_weights(cam, rec.u, rec.v, n)
+    near = np.zeros((n, len(rec)))
+    total = np.zeros((n, len(rec)))
+    for k in range(n // 2):
+        proxy = build_proxy(gbuffer, settings, alphas[k])
+        if k == orientation:
+            out.update(_proxy_arrays(proxy))
+        for j in (k, k + n // 2):
+            state = start_state(gbuffer, rec, alphas[j], from_receiver=not settings.far_only)
+            if not settings.far_only:
+                near_field(gbuffer, rec, j, state, settings)
+            near[j] = state.integral
+            far_field(gbuffer, rec, j, state, proxy, settings)
+            total[j] = state.integral
+    out["integral_near"], out["integral"] = near, total
+    out["ao_far"] = rec.scatter(obscurance(total - near, out["weights"]), gbuffer)
+    out["ao"] = rec.scatter(obscurance(total, out["weights"]), gbuffer)
+    return out
+
+
+def _proxy_arrays(proxy) -> dict:
+    g = proxy.grid
+    out = {"grid": np.array([g.line0, g.n_lines, g.m0, g.n_steps], np.int64),
+           "proxy_k0": np.array([lv.k0 for lv in proxy.levels], np.int64)}
+    for lv in proxy.levels:
+        p = f"proxy{lv.level}_"
+        out[p + "valid"] = np.asarray(lv.valid, bool)
+        out[p + "points"] = np.asarray(lv.points, np.float64)
+        if lv.support is not None:
+            out[p + "support"] = np.asarray(lv.support, np.float64)
+        out[p + "sums"] = np.asarray(lv.sums, np.float64)
+        out[p + "counts"] = np.asarray(lv.counts, np.int64)
+    return out
+
+
+def fast_arrays(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION) -> dict:
+    """The arrays the Numba fast path exposes, in the golden layout: receivers, weights,
+    the proxy of ``orientation``, ``ao`` and ``ao_far`` (its per-direction integrals
+    stay inside the kernel)."""
+    from ..fast.combine import ambient_obscurance
+    from ..fast.proxy import build_proxy
+    from ..fast.slices import slice_weights
+    from ..reference.receivers import receivers
+    from ..reference.slices import directions
+    rec = receivers(gbuffer)
+    n = settings.directions
+    out = {"rec_rows": rec.rows.astype(np.int64), "rec_cols": rec.cols.astype(np.int64),
+           "weights": slice_weights(gbuffer.camera, rec.u, rec.v, n)}
+    out.update(_proxy_arrays(build_proxy(gbuffer, settings, directions(n)[orientation])))
+    res = ambient_obscurance(gbuffer, settings)
+    out["ao"], out["ao_far"] = res.obscurance, res.far
+    return out
+
+
+# -- tolerances and stage order ---------------------------------------------------------
+
+def _tolerance(key):
+    if key.startswith(("rec_", "grid", "proxy_k0")) or key.endswith(("_valid", "_counts")):
+        return {"atol": 0.0, "rtol": 0.0}
+    if key.startswith(("frame_", "weights")):
+        return {"atol": 1e-12, "rtol": 0.0}
+    if key.startswith("proxy"):
+        return {"atol": 1e-10, "rtol": 1e-10}
+    return {"atol": 1e-9, "rtol": 0.0}
+
+
+def _stage(key):
+    if key in ("depth", "normals"):
+        return "0 input"
+    if key.startswith("rec_"):
+        return "1 receivers"
+    if key.startswith(("frame_", "weights")):
+        return "2 slices"
+    if key.startswith(("grid", "proxy")):
+        return "4 proxy"
+    if key == "integral_near":
+        return "3 near field"
+    if key == "integral":
+        return "5 far field"
+    return "6 combination"
+
+
+_STAGE_ORDER = ("1 receivers", "2 slices", "4 proxy", "3 near field", "5 far field",
+                "6 combination")
+
+
+def _ordered(keys):
+    """Keys in pipeline order (within the proxy: level by level, valid flags first)."""
+    kind = {"valid": 0, "points": 1, "support": 2, "sums": 3, "counts": 4}
+
+    def rank(k):
+        st = _STAGE_ORDER.index(_stage(k))
+        if k.startswith("proxy") and k != "proxy_k0":
+            lv, what = k[5:].split("_", 1)
+            return (st, 2, int(lv), kind[what])
+        if k in ("grid", "proxy_k0"):
+            return (st, 1, 0, 0)
+        return (st, 0, 0, sorted(keys).index(k))
+    return sorted((k for k in keys if _stage(k) != "0 input"), key=rank)
+
+
+# -- files --------------------------------------------------------------------------------
+
+def _camera_dict(cam):
+    d = {"kind": "perspective" if cam.is_perspective else "orthographic"}
+    d.update({k: float(v) for k, v in cam.to_dict().items()})
+    return d
+
+
+def write(out_dir=None, *, cases=None) -> Path:
+    """Regenerate the golden vectors (``<case>.npz`` and ``manifest.json``) into
+    ``out_dir`` (default: the package's data folder). Returns the folder."""
+    out = Path(out_dir) if out_dir is not None else DATA_DIR
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(cases or CASES)
+    manifest = {
+        "format": _FORMAT,
+        "generator": "python -m ssffao.porting.golden --write",
+        "method": "ssffao",
+        "orientation": ORIENTATION,
+        "conventions": {
+            "pixel_centre": "u = col + 1/2, v = row + 1/2; v grows downward",
+            "directions": "alpha_j = 2 pi j / N, turning from +u toward +v",
+            "receivers": "inner non-sky pixels, row-major (rec_rows, rec_cols)",
+            "sky": "depth = inf",
+            "units": "depth and orthographic pixel sizes in view units; pixels on screen",
+        },
+        "cases": {},
+    }
+    for name in names:
+        g, s = case_inputs(name)
+        arrays = record(g, s)
+        np.savez_compressed(out / f"{name}.npz", **arrays)
+        manifest["cases"][name] = {
+            "description": _DESCRIPTIONS[name],
+            "shape": list(g.shape), "guard": [g.gx, g.gy], "camera": _camera_dict(g.camera),
+            "settings": s.to_dict(),
+            "arrays": {k: {"shape": list(v.shape), "dtype": str(v.dtype), "stage": _stage(k),
+                           **_tolerance(k)} for k, v in arrays.items()},
+        }
+    with open(out / "manifest.json", "w") as f:
+        json.dump(manifest, f, indent=1, sort_keys=True)
+        f.write("\n")
+    return out
+
+
+_DESCRIPTIONS = {
+    "plane": "perspective, anisotropic focal lengths, tilted plane; one view, LOD, rational",
+    "step": "perspective, diagonal step and a box; two views, linear falloff, wide sectors",
+    "ortho_bumps": "orthographic, anisotropic pixels, bumpy patch; LOD off, uniform near "
+                   "field, smoothstep falloff, 2 nodes",
+    "sky_edge": "perspective, slanted sky edge and sky holes; no near field, exponential "
+                "falloff, far_spacing 0.8",
+    "pit": "perspective, square pit; far field only (from 1 px), constant falloff, endpoint "
+           "distance, 8 nodes",
+}
+
+
+def load_manifest(data_dir=None) -> dict:
+    """The manifest of the golden vectors in ``data_dir`` (default: the package's)."""
+    path = Path(data_dir or DATA_DIR) / "manifest.json"
+    with open(path) as f:
+        return json.load(f)
+
+
+def load(case: str, data_dir=None) -> dict:
+    """The stored arrays of ``case``."""
+    path = Path(data_dir or DATA_DIR) / f"{case}.npz"
+    if not path.exists():
+        raise FileNotFoundError(f"no golden vectors for case {case!r} at {path}")
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+def stored_inputs(case: str, data_dir=None):
+    """``(GBuffer, Settings)`` of ``case`` as stored (depth, normals, camera, settings)."""
+    m = load_manifest(data_dir)["cases"][case]
+    arrays = load(case, data_dir)
+    cam = camera_from_dict({k: v for k, v in m["camera"].items() if k != "kind"})
+    gx, gy = m["guard"]
+    sd = dict(m["settings"])
+    if sd.get("guard") is not None:
+        sd["guard"] = tuple(sd["guard"])
+    return GBuffer(arrays["depth"], cam, gx, gy, arrays["normals"]), Settings(**sd)
+
+
+# -- comparison ---------------------------------------------------------------------------
+
+def _compare_one(case, key, got, exp, tol, mask=None):
+    """``None`` or a message naming the first differing index."""
+    stage = _stage(key)
+    got = np.asarray(got)
+    exp = np.asarray(exp)
+    where = f"case {case!r}, stage '{stage}', array {key!r}"
+    if got.shape != exp.shape:
+        return f"{where}: shape {got.shape}, expected {exp.shape}"
+    if exp.dtype.kind in "biu":
+        bad = got != exp
+    else:
+        a = got.astype(np.float64)
+        b = exp.astype(np.float64)
+        same = (a == b) | (np.isnan(a) & np.isnan(b))
+        with np.errstate(invalid="ignore"):
+            diff = np.where(same, 0.0, np.abs(a - b))
+        diff = np.nan_to_num(diff, nan=np.inf)
+        bound = tol["atol"] + tol["rtol"] * np.nan_to_num(np.abs(b), posinf=0.0)
+        bad = diff > bound
+    if mask is not None:
+        bad &= np.broadcast_to(mask, bad.shape)
+    if not bad.any():
+        return None
+    first = tuple(int(i) for i in np.argwhere(bad)[0])
+    return (f"{where}: {int(bad.sum())} of {bad.size} entries differ "
+            f"(atol={tol['atol']:g}, rtol={tol['rtol']:g}); first at index {first}: "
+            f"port {got[first].item()!r} vs reference {exp[first].item()!r}")
+
+
+def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None) -> list:
+    """Compare a port's ``arrays`` of ``case`` with the golden vectors, in pipeline order.
+
+    Returns the list of problems, the first failing stage first (empty: every provided
+    array agrees). Arrays not provided are skipped; ``ao`` is required; unknown names are
+    reported. ``expected`` overrides the stored arrays (for tests)."""
+    exp = expected if expected is not None else load(case, data_dir)
+    problems = []
+    unknown = sorted(set(arrays) - set(exp))
+    if unknown:
+        problems.append(f"case {case!r}: unknown arrays {unknown} (known: see manifest.json)")
+    if "ao" not in arrays:
+        problems.append(f"case {case!r}: array 'ao' is required")
+    for key in _ordered(exp):
+        if key not in arrays:
+            continue
+        mask = None
+        if key.startswith("proxy") and key.endswith(("_points", "_support")):
+            mask = exp[key.rsplit("_", 1)[0] + "_valid"][..., None]
+        msg = _compare_one(case, key, arrays[key], exp[key], _tolerance(key), mask)
+        if msg:
+            problems.append(msg)
+    return problems
+
+
+def check_port(port_dir, *, data_dir=None, cases=None) -> list:
+    """:func:`check_arrays` for every ``PORT_DIR/<case>.npz`` (every case must be
+    there unless ``cases`` names the ones to check)."""
+    port_dir = Path(port_dir)
+    problems = []
+    for case in (cases or load_manifest(data_dir)["cases"]):
+        path = port_dir / f"{case}.npz"
+        if not path.exists():
+            problems.append(f"case {case!r}: {path} is missing")
+            continue
+        with np.load(path) as z:
+            arrays = {k: z[k] for k in z.files}
+        problems += check_arrays(case, arrays, data_dir=data_dir)
+    return problems
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m ssffao.porting.golden",
+                                description="Golden vectors of every stage of ssffao.")
+    p.add_argument("--list", action="store_true", help="print the cases")
+    p.add_argument("--write", action="store_true",
+                   help="regenerate the golden vectors from the reference")
+    p.add_argument("--out", default=None, help="folder for --write (default: the package's)")
+    p.add_argument("--check", metavar="PORT_DIR", default=None,
+                   help="compare PORT_DIR/<case>.npz with the golden vectors")
+    p.add_argument("--case", action="append", default=None, help="only this case (repeat)")
+    args = p.parse_args(argv)
+    if args.write:
+        out = write(args.out, cases=args.case)
+        print(f"wrote {', '.join(args.case or CASES)} to {out}")
+    if args.list:
+        for name, c in load_manifest().get("cases", {}).items():
+            print(f"{name:12s} {c['description']}")
+    if args.check:
+        problems = check_port(args.check, cases=args.case)
+        if problems:
+            print(f"FAIL: {len(problems)} problem(s), the first failing stage first:")
+            for msg in problems:
+                print("  " + msg)
+            return 1
+        print("OK: every provided array agrees with the golden vectors")
+    if not (args.write or args.list or args.check):
+        p.print_help()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,133 @@
+"""The golden vectors: the reference and the fast path reproduce them, and the port check
+names the first stage, case, array and index that differ."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ssffao.porting import golden as G
+from ssffao.reference.combine import ambient_obscurance as reference_ao
+
+CASES = list(G.CASES)
+
+
+@pytest.fixture(scope="module")
+def recorded():
+    return {c: G.record(*G.case_inputs(c)) for c in CASES}
+
+
+def test_the_data_is_small_and_complete():
+    files = sorted(p.name for p in G.DATA_DIR.iterdir())
+    assert files == sorted([f"{c}.npz" for c in CASES] + ["manifest.json"])
+    assert sum(p.stat().st_size for p in G.DATA_DIR.iterdir()) < 400_000
+    m = G.load_manifest()
+    assert set(m["cases"]) == set(CASES)
+    for c in CASES:
+        stored = G.load(c)
+        assert set(m["cases"][c]["arrays"]) == set(stored)
+        for k, meta in m["cases"][c]["arrays"].items():
+            assert list(stored[k].shape) == meta["shape"] and str(stored[k].dtype) == meta["dtype"]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_reference_reproduces_the_golden_vectors(case, recorded):
+    assert G.check_arrays(case, recorded[case]) == []
+    stored = G.load(case)
+    np.testing.assert_array_equal(recorded[case]["depth"], stored["depth"])
+    np.testing.assert_allclose(recorded[case]["normals"], stored["normals"], atol=1e-15)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_stored_inputs_give_the_same_vectors(case):
+    g, s = G.stored_inputs(case)
+    assert G.check_arrays(case, G.record(g, s)) == []
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_recorder_agrees_with_the_reference_entry_point(case, recorded):
+    g, s = G.case_inputs(case)
+    res = reference_ao(g, s)
+    np.testing.assert_allclose(recorded[case]["ao"], res.obscurance, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(recorded[case]["ao_far"], res.far, rtol=0, atol=1e-14)
+
+
+def test_the_cases_are_not_trivial(recorded):
+    # every case but the plane has real occlusion (a check that cannot fail on A = 0)
+    for c in CASES:
+        top = recorded[c]["ao"].max()
+        assert (top < 1e-3) if c == "plane" else (top > 0.2), (c, top)
+    assert all(recorded[c]["proxy_k0"][0] < 0 for c in CASES)   # negative first bins
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_fast_path_reproduces_the_golden_vectors(case):
+    g, s = G.case_inputs(case)
+    assert G.check_arrays(case, G.fast_arrays(g, s)) == []
+
+
+def _perturbed(arrays, key, index, delta):
+    out = {k: np.array(v, copy=True) for k, v in arrays.items()}
+    out[key][index] += delta
+    return out
+
+
+def test_a_zeroed_output_fails(recorded):
+    arrays = dict(recorded["step"], ao=np.zeros_like(recorded["step"]["ao"]))
+    problems = G.check_arrays("step", arrays)
+    assert len(problems) == 1
+    assert "'6 combination'" in problems[0] and "'ao'" in problems[0]
+
+
+def test_the_first_failing_stage_comes_first(recorded):
+    a = recorded["sky_edge"]
+    bad = _perturbed(a, "integral", (2, 7), 1e-6)
+    bad = _perturbed(bad, "ao", (4, 4), 1e-3)
+    bad = _perturbed(bad, "proxy1_sums", (3, 1, 0), 1e-7)
+    problems = G.check_arrays("sky_edge", bad)
+    assert [p.split("stage ")[1].split(",")[0] for p in problems] == [
+        "'4 proxy'", "'5 far field'", "'6 combination'"]
+    assert "first at index (3, 1, 0)" in problems[0] and "'proxy1_sums'" in problems[0]
+    assert "first at index (2, 7)" in problems[1]
+
+
+def test_invalid_bins_are_not_compared_but_their_flags_are(recorded):
+    a = recorded["plane"]
+    valid = a["proxy0_valid"]
+    i, k = np.argwhere(~valid)[0]
+    assert G.check_arrays("plane", _perturbed(a, "proxy0_points", (i, k, 0), 5.0)) == []
+    flipped = dict(a, proxy0_valid=valid ^ (np.arange(valid.size).reshape(valid.shape) == 0))
+    assert "'proxy0_valid'" in G.check_arrays("plane", flipped)[0]
+
+
+def test_missing_ao_unknown_names_and_shapes_are_reported(recorded):
+    a = dict(recorded["pit"])
+    del a["ao"]
+    assert any("'ao' is required" in p for p in G.check_arrays("pit", a))
+    assert any("unknown arrays ['extra']" in p
+               for p in G.check_arrays("pit", dict(recorded["pit"], extra=np.zeros(1))))
+    short = dict(recorded["pit"], weights=recorded["pit"]["weights"][:, :-1])
+    assert "shape" in G.check_arrays("pit", short)[0]
+
+
+def test_the_command_line_check(tmp_path, recorded, capsys):
+    for c in CASES:
+        np.savez(tmp_path / f"{c}.npz", **{k: v for k, v in recorded[c].items()
+                                           if k not in ("depth", "normals")})
+    assert G.main(["--check", str(tmp_path)]) == 0
+    assert "OK" in capsys.readouterr().out
+    a = recorded["ortho_bumps"]
+    np.savez(tmp_path / "ortho_bumps.npz", **_perturbed(a, "frame_s", (5, 9), 1e-6))
+    assert G.main(["--check", str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out and "'ortho_bumps'" in out and "'frame_s'" in out
+    (tmp_path / "pit.npz").unlink()
+    assert G.main(["--check", str(tmp_path), "--case", "pit"]) == 1
+    assert "missing" in capsys.readouterr().out
+
+
+def test_write_is_deterministic(tmp_path):
+    G.write(tmp_path, cases=["pit"])
+    new = G.load("pit", tmp_path)
+    assert G.check_arrays("pit", new) == []
+    assert G.load_manifest(tmp_path)["cases"]["pit"] == G.load_manifest()["cases"]["pit"]
