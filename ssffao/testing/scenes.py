@@ -175,11 +175,11 @@ def _ao_fn(combine, impl: str, method: str):
 
 def reference_ao(method: str = "ssffao"):
     """``ao_fn`` of the NumPy reference for ``method``."""
-    from .reference import combine
+    from ..reference import combine
     return _ao_fn(combine, "reference", method)
 
 
 def fast_ao(method: str = "ssffao"):
     """``ao_fn`` of the Numba fast path for ``method``."""
-    from .fast import combine
+    from ..fast import combine
     return _ao_fn(combine, "fast", method)
