@@ -60,7 +60,9 @@ Modules
 :mod:`~ssffao.testing.tolerances` (agreement and plane bounds),
 :mod:`~ssffao.testing.scenes` (planes, scaling, transposition, ``reference_ao`` /
 ``fast_ao``), :mod:`~ssffao.testing.checks` (whole-image invariants),
-:mod:`~ssffao.testing.stages` (proxy, running sums, sector average, slice weights) and
+:mod:`~ssffao.testing.stages` (proxy, running sums, sector average, slice weights),
+:mod:`~ssffao.testing.known` (checks with a positive known answer: an exact step profile,
+the unit-bins identity) and
 :mod:`~ssffao.testing.strategies` (Hypothesis). Every public name is re-exported here.
 """
 
@@ -68,6 +70,8 @@ from __future__ import annotations
 
 from .checks import (check_close, check_monotone_heightfield, check_plane_unoccluded,
                      check_rejects, check_scale_invariance, check_transpose)
+from .known import (STEP_PROFILE_ERROR, check_step_profile, check_unit_bins, step_profile,
+                    step_profile_obscurance, unit_bins_settings)
 from .scenes import (fast_ao, plane_depth, plane_normal_visible, reference_ao, scaled_gbuffer,
                      scaled_settings, scene_scale, transposed_gbuffer, unit_falloff_settings,
                      with_normals)
@@ -88,7 +92,9 @@ __all__ = [
     "check_close", "check_plane_unoccluded", "check_scale_invariance",
     "check_monotone_heightfield", "check_transpose", "check_proxy_conservative",
     "check_running_sums", "check_sector_average", "check_slice_weights",
-    "check_rejects",
+    "check_rejects", "check_step_profile", "check_unit_bins",
+    # known answers
+    "STEP_PROFILE_ERROR", "step_profile", "step_profile_obscurance", "unit_bins_settings",
     # strategies
     "cameras", "depth_buffers", "gbuffers", "settings", "ao_cases", "raised_depths",
     "bad_depths",
