@@ -158,7 +158,12 @@ def check_monotone_heightfield(ao_fn, gbuffer: GBuffer, settings: Settings, rais
 def check_transpose(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=1e-9):
     """Transposing a square buffer with a symmetric camera (``fx = fy`` or ``sx = sy``,
     ``cx = cy``, ``gx = gy``) transposes ``A`` when the ``N`` directions are symmetric under
-    transposition (``N`` a multiple of 4). Returns the largest difference."""
+    transposition (``N`` a multiple of 4). Returns the largest difference.
+
+    Exact for the dense estimator. The proxy methods (``ssffao``, ``mipmap``, ``sparse``)
+    agree only on average: a receiver's sweep line is ``floor`` of its across-coordinate,
+    which does not commute with the mirror for receivers exactly between two lines
+    (``tests/property/test_prop_invariance.py`` bounds their mean difference)."""
     _check_transposable(gbuffer, settings)
     a = _ao(ao_fn, gbuffer, settings, "original")
     at = _ao(ao_fn, transposed_gbuffer(gbuffer), settings, "transposed")
