@@ -2,7 +2,8 @@
 
 For receiver ``P`` and half-direction ``j`` (orientation ``k``, sense ``sigma``) with sweep
 coordinates ``(s_P, i_P)``, the receiver's line is ``l_P = floor(i_P)`` (the line nearest
-to ``P``). The schedule (:class:`~ssffao.reference.schedule.FarSchedule`) yields bins of
+to ``P``; ``i_P`` is negative for many pixels, so a port takes ``floor``, not a
+truncating cast). The schedule (:class:`~ssffao.reference.schedule.FarSchedule`) yields bins of
 growing level ``l``, each at screen distance ``r`` from ``P``. Each sample is
 
     S_n = sector_average(level l, lines l_P - h .. l_P + h, bin k),   h = h(r)

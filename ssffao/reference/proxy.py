@@ -171,7 +171,11 @@ def _support_point(support, tilt):
 def proxy_bins(a, b, valid, grid: SweepGrid, b0: int, views: int = 1,
                tilt_deg: float = 15.0) -> ProxyLevel:
     """Level 0: every ``b0`` steps the highest sample (one view) or the two support values
-    (two views) of each line."""
+    (two views) of each line.
+
+    Bin ``k`` holds steps ``[k b0, (k + 1) b0)``; the first is ``k0 = m0 // b0``, a floor
+    division (``m0`` is negative for most orientations: C's, GLSL's or HLSL's ``/``
+    truncates toward zero and would shift every bin of such a grid)."""
     nl, ns = a.shape
     k0 = grid.m0 // b0
     k1 = (grid.m0 + ns - 1) // b0

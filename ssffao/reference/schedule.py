@@ -41,7 +41,9 @@ def near_field_end(s_p, sigma: int, near_radius: float, b0: int):
 
 def sector_half_width(r, settings: Settings):
     """Half-width ``h`` (lines) of the sector window at screen distance ``r``: the window
-    of ``2h + 1`` lines spans about ``sector_scale * 2 pi r / N``."""
+    of ``2h + 1`` lines spans about ``sector_scale * 2 pi r / N``;
+    ``h = max(0, round((w - 1) / 2))``, rounding half to even (NumPy's and Python's
+    ``round``; GLSL ``roundEven``, C ``rint``)."""
     w = settings.sector_scale * 2 * math.pi * np.asarray(r, float) / settings.directions
     return np.maximum(0, np.round((w - 1) / 2)).astype(np.int64)
 
@@ -69,7 +71,10 @@ class FarSchedule:
         return np.abs(self.x + self.sigma * size / 2 - self.s_p)
 
     def step(self):
-        """``(active, level, k, s_c, r, size)`` of the next bin of every receiver."""
+        """``(active, level, k, s_c, r, size)`` of the next bin of every receiver: the bin
+        ``[x, x + B)`` has index ``k = x / B`` (``sigma = +1``), the bin ``[x - B, x)``
+        ``k = x / B - 1`` (``sigma = -1``); ``x`` is a multiple of ``B``, and the
+        ``floor(... + 0.5)`` only guards its rounding."""
         if self.lod:
             while True:
                 up = self.active & (self.level + 1 < self.n_levels)

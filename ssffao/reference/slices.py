@@ -3,7 +3,8 @@
 Directions
 ----------
 ``N`` screen half-directions ``alpha_j = 2 pi j / N`` (screen vector
-``e_j = (cos alpha_j, sin alpha_j)`` in ``(u, v)`` pixels, ``v`` down). Orientation
+``e_j = (cos alpha_j, sin alpha_j)`` in ``(u, v)`` pixels, ``v`` down, so the angle turns
+from ``+u`` toward ``+v``; view-space ``y`` points up, hence the ``-sin`` in ``T`` below). Orientation
 ``k = j mod K`` with ``K = N / 2`` sweeps both ways: ``alpha_{j+K} = alpha_j + pi``.
 
 Slice planes and plane coordinates
@@ -156,6 +157,12 @@ def line_ray(camera: Camera, alpha: float, line):
 def receiver_frame(camera: Camera, alpha: float, u, v, d, normal):
     """Slice frame of receivers at ``(u, v)`` with depth ``d`` and view-space ``normal``
     ``(..., 3)`` for half-direction ``alpha``.
+
+    The plane's 3-D basis is ``e_a = (T^, 0)`` and ``e_b = (q_x, q_y, -1) / kappa`` with
+    ``(q_x, q_y) = r - rho T^`` (orthographic ``e_b = (0, 0, -1)``), so the normal's
+    in-plane components are ``n_a = n . e_a``, ``n_b = n . e_b`` and ``c = n . V``,
+    ``s = n . t`` follow in the ``(a, b)`` frame. A normal facing away (``c <= 0``) is
+    used as it is (docs/ALGORITHM.md, the normal contract).
 
     Returns ``P (…, 2), V (…, 2), t (…, 2), c = n.V, s = n.t``.
     """
@@ -366,6 +373,10 @@ def _piece(ua, ub, vv, t, c, s, dist, falloff, nodes):
 def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspective=True,
                    nodes: int = 4, mode: str = "segment", active=None, near_edge=None):
     """Update ``state`` with one sample per receiver.
+
+    The same update for one receiver, in scalars, is
+    :func:`ssffao.fast.slices.raise_interval` (docs/ALGORITHM.md gives it as pseudo-code,
+    with the weighting of the two pieces of a split interval).
 
     Parameters
     ----------
