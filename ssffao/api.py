@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import validation as V
 from .gbuffer import GBuffer
 from .settings import METHODS, Settings
 
@@ -121,11 +122,7 @@ def _with_threads(threads, fn, *args, **kwargs):
     if threads is None:
         return fn(*args, **kwargs)
     import numba
-    if isinstance(threads, bool) or not isinstance(threads, int):
-        raise TypeError(f"threads must be an integer, got {threads!r}")
-    if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS}, "
-                         f"got {threads}")
+    threads = V.integer(threads, "threads", lo=1, hi=numba.config.NUMBA_NUM_THREADS)
     before = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:

@@ -35,6 +35,8 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from . import validation as V
+
 __all__ = ["Falloff", "FALLOFF_NAMES", "make_falloff", "falloff_eval"]
 
 RATIONAL, LINEAR, SMOOTHSTEP, EXPONENTIAL, CONSTANT, TABLE = range(6)
@@ -137,9 +139,9 @@ class Falloff:
             self.table_error = 0.0
         else:
             self.code = TABLE
-            self.support = math.inf if support is None else float(support)
-            if not self.support > 0:
-                raise ValueError(f"falloff support must be positive, got {support}")
+            self.support = (math.inf if support is None else
+                            V.real(support, "falloff support", lo=0.0, lo_open=True,
+                                   finite=False))
             self.table, self.table_error = self._tabulate()
 
     def with_radius(self, radius: float) -> "Falloff":
@@ -258,13 +260,7 @@ class Falloff:
 
 
 def _check_radius(radius) -> float:
-    try:
-        r = float(radius)
-    except (TypeError, ValueError):
-        raise TypeError(f"falloff radius must be a number, got {radius!r}") from None
-    if not (math.isfinite(r) and r > 0):
-        raise ValueError(f"falloff radius must be positive and finite, got {radius}")
-    return r
+    return V.positive(radius, "falloff radius")
 
 
 def make_falloff(name_or_func, radius: float, *, support: float | None = None) -> Falloff:

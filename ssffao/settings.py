@@ -5,40 +5,14 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import math
 from dataclasses import dataclass, field
 
+from . import validation as V
 from .falloff import Falloff, make_falloff
 
 __all__ = ["Settings", "METHODS"]
 
 METHODS = ("ssffao", "mipmap", "sparse", "dense")
-
-
-def _int_in(name, value, lo, hi):
-    if isinstance(value, bool) or not isinstance(value, (int,)) and not (
-            hasattr(value, "__index__")):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise TypeError(f"{name} must be an integer, got {value!r}")
-    value = int(value)
-    if not lo <= value <= hi:
-        raise ValueError(f"{name} must be between {lo} and {hi}, got {value}")
-    return value
-
-
-def _float_in(name, value, lo, hi, *, lo_open=False):
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value}")
-    if v < lo or (lo_open and v == lo) or v > hi:
-        op = ">" if lo_open else ">="
-        raise ValueError(f"{name} must be {op} {lo} and <= {hi}, got {value}")
-    return v
 
 
 @dataclass(frozen=True)
@@ -130,42 +104,35 @@ class Settings:
 
     def __post_init__(self):
         s = object.__setattr__
-        d = _int_in("directions", self.directions, 4, 1024)
+        d = V.integer(self.directions, "directions", lo=4, hi=1024)
         if d % 2:
             raise ValueError(f"directions must be even (each orientation serves both ways), "
                              f"got {d}")
         s(self, "directions", d)
-        s(self, "b0", _int_in("b0", self.b0, 1, 512))
-        views = _int_in("views", self.views, 1, 2)
-        s(self, "views", views)
-        s(self, "view_tilt_deg", _float_in("view_tilt_deg", self.view_tilt_deg, 0.0, 60.0,
-                                           lo_open=True))
-        if self.view_tilt_deg >= 60.0:
-            raise ValueError(f"view_tilt_deg must be below 60, got {self.view_tilt_deg}")
-        s(self, "far_spacing", _float_in("far_spacing", self.far_spacing, 0.0, 64.0,
-                                         lo_open=True))
-        s(self, "sector_scale", _float_in("sector_scale", self.sector_scale, 0.0, 64.0))
-        s(self, "near_radius", _float_in("near_radius", self.near_radius, 0.0, 1e6))
-        s(self, "near_step", _float_in("near_step", self.near_step, 0.0, 64.0, lo_open=True))
+        s(self, "b0", V.integer(self.b0, "b0", lo=1, hi=512))
+        s(self, "views", V.integer(self.views, "views", lo=1, hi=2))
+        s(self, "view_tilt_deg", V.positive(self.view_tilt_deg, "view_tilt_deg", hi=60.0,
+                                            hi_open=True))
+        s(self, "far_spacing", V.positive(self.far_spacing, "far_spacing", hi=64.0))
+        s(self, "sector_scale", V.real(self.sector_scale, "sector_scale", lo=0.0, hi=64.0))
+        s(self, "near_radius", V.real(self.near_radius, "near_radius", lo=0.0, hi=1e6))
+        s(self, "near_step", V.positive(self.near_step, "near_step", hi=64.0))
         if self.radius is not None:
-            s(self, "radius", _float_in("radius", self.radius, 0.0, 1e300, lo_open=True))
-        q = _int_in("quadrature", self.quadrature, 1, 64)
+            s(self, "radius", V.positive(self.radius, "radius", hi=1e300))
+        q = V.integer(self.quadrature, "quadrature", lo=1, hi=64)
         if q & (q - 1):
             raise ValueError(f"quadrature must be a power of 2 (1, 2, 4, ...), got {q}")
         s(self, "quadrature", q)
-        if self.falloff_distance not in ("segment", "endpoint"):
-            raise ValueError("falloff_distance must be 'segment' or 'endpoint', got "
-                             f"{self.falloff_distance!r}")
-        for name in ("lod", "far_only", "near_exact", "skip_sky", "skip_unreachable", "skip_converged"):
-            v = getattr(self, name)
-            if not isinstance(v, bool):
-                raise TypeError(f"{name} must be True or False, got {v!r}")
+        V.choice(self.falloff_distance, "falloff_distance", ("segment", "endpoint"))
+        for name in ("lod", "far_only", "near_exact", "skip_sky", "skip_unreachable",
+                     "skip_converged"):
+            s(self, name, V.boolean(getattr(self, name), name))
         if self.guard is not None:
             g = tuple(self.guard)
             if len(g) != 2:
                 raise ValueError(f"guard must be (gx, gy), got {self.guard!r}")
-            s(self, "guard", (_int_in("guard gx", g[0], 0, 1 << 20),
-                              _int_in("guard gy", g[1], 0, 1 << 20)))
+            s(self, "guard", (V.integer(g[0], "guard gx", lo=0, hi=1 << 20),
+                              V.integer(g[1], "guard gy", lo=0, hi=1 << 20)))
         if isinstance(self.falloff, Falloff):
             # a Falloff object carries its radius: it fills radius=None, and a radius given
             # beside it (or by replace(radius=...)) rebuilds it at that radius, so that

@@ -106,8 +106,15 @@ def _check_range(v, name, lo, hi, lo_open, hi_open):
     above = hi is not None and (v > hi or (hi_open and v == hi))
     if not (below or above):
         return
+    if lo is not None and hi is not None and not (lo_open or hi_open):
+        raise ValueError(f"{name} must be between {_bound(lo)} and {_bound(hi)}, got {v}")
     if below:
         if lo == 0 and lo_open:
             raise ValueError(f"{name} must be positive, got {v}")
         raise ValueError(f"{name} must be {'>' if lo_open else '>='} {lo:g}, got {v}")
     raise ValueError(f"{name} must be {'below' if hi_open else '<='} {hi:g}, got {v}")
+
+
+def _bound(x) -> str:
+    """A range bound as written: ints whole (``1048576``), floats short (``1e+06``)."""
+    return str(x) if isinstance(x, int) else f"{x:g}"

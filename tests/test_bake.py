@@ -243,7 +243,10 @@ def test_camera_path_validation(tmp_path):
     assert len(cams) == 4 and np.allclose(cams[0]["eye"], (0, 1, 2))
     assert np.allclose(cams[1]["eye"], (-2, 1, 0))
     for bad, msg in [([], "non-empty list"), ([{"eye": [0, 0, 0]}], "missing 'target'"),
-                     ([{"eye": [0, 0], "target": [1, 1, 1]}], "3 finite numbers"),
+                     ([{"eye": [0, 0], "target": [1, 1, 1]}], "'eye' must be a list of 3 numbers"),
+                     ([{"eye": [0, 0, "a"], "target": [1, 1, 1]}], r"'eye'\[2\] must be a number"),
+                     ({"orbit": {"target": [0, 0, 0], "radius": True, "frames": 2}},
+                      "'radius' must be a number"),
                      ([{"eye": [0, 0, 1], "target": [0, 0, 0], "fov": 3}], "unknown key"),
                      ({"orbit": {"target": [0, 0, 0], "frames": 3}}, "missing 'radius'"),
                      ({"orbit": {"target": [0, 0, 0], "radius": 1, "frames": 0}}, "frames"),
@@ -252,7 +255,10 @@ def test_camera_path_validation(tmp_path):
             bk.read_camera_path(bad)
     p = tmp_path / "p.json"
     p.write_text("[{")
-    with pytest.raises(ValueError, match="cannot read camera path"):
+    with pytest.raises(ValueError, match="camera path .*p.json: invalid JSON"):
+        bk.read_camera_path(p)
+    p.write_text('{"orbit": {"frames": 2, "frames": 3}}')
+    with pytest.raises(ValueError, match="duplicate key 'frames'"):
         bk.read_camera_path(p)
 
 

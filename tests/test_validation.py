@@ -40,6 +40,13 @@ def test_ranges_say_which_side():
     with pytest.raises(ValueError, match="x must be <= 4, got 5"):
         V.integer(5, "x", hi=4)
     assert V.real(0.0, "x", lo=0.0) == 0.0
+    # a closed range on both sides names both ends; integer ends are written whole
+    with pytest.raises(ValueError, match="x must be between 0 and 1048576, got -1"):
+        V.integer(-1, "x", lo=0, hi=1 << 20)
+    with pytest.raises(ValueError, match="x must be between 0 and 64, got 65.0"):
+        V.real(65, "x", lo=0.0, hi=64.0)
+    with pytest.raises(ValueError, match="x must be below 60, got 60.0"):
+        V.positive(60, "x", hi=60.0, hi_open=True)
 
 
 def test_integer():

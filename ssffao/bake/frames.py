@@ -8,9 +8,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from .paths import (DEFAULT_UP, ORBIT_PLACEMENT, _free_orbit, _is_camera_path, _number,
-                    _orbit_of, _read_json, _scene_defaults, _vec3, _vfov, orbit_cameras,
-                    read_camera_path)
+from .. import validation as V
+from ..io.jsonfile import read_json
+from .paths import (DEFAULT_UP, ORBIT_PLACEMENT, _free_orbit, _is_camera_path, _orbit_of,
+                    _scene_defaults, _vec3, _vfov, orbit_cameras, read_camera_path)
 
 __all__ = ["Frame", "discover_frames", "GBUFFER_SUFFIXES", "DEPTH_SUFFIXES"]
 
@@ -220,7 +221,7 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
     out = Path(out_dir).resolve() if out_dir is not None else None
     camera_json, path_obj = None, None
     if camera is not None:
-        obj = camera if isinstance(camera, (list, dict)) else _read_json(camera, "camera JSON")
+        obj = camera if isinstance(camera, (list, dict)) else read_json(camera, "camera JSON")
         if _is_camera_path(obj):
             path_obj = camera
         elif isinstance(camera, (list, dict)):
@@ -351,13 +352,11 @@ def _mesh_frames(sources, path_obj, orbit, size, guard, view_defaults, *, start)
     if width < 2 or height < 2:
         raise ValueError(f"size must be at least 2 x 2, got {size!r}")
     if isinstance(guard, (list, tuple)):
-        guard = tuple(int(g) for g in guard)
-        if len(guard) != 2 or min(guard) < 0:
+        if len(guard) != 2:
             raise ValueError(f"guard must be a fraction or (gx, gy) >= 0, got {guard!r}")
+        guard = tuple(V.integer(g, f"guard {n}", lo=0) for g, n in zip(guard, ("gx", "gy")))
     else:
-        guard = _number(guard, "guard", lo=0.0)
-        if guard > 1:
-            raise ValueError(f"guard fraction must be at most 1, got {guard}")
+        guard = V.real(guard, "guard fraction", lo=0.0, hi=1.0)
     stem = scene.split(":", 1)[1] if scene else Path(sources[0]).stem
     digits = max(4, len(str(len(cams) - 1)))
     return [Frame(name=f"{stem}_{i:0{digits}d}", index=start + i, kind="mesh",

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from ..api import IMPLS, compute_ao
+from ..api import IMPLS, compute_ao, default_radius
 from ..falloff import Falloff
 from ..settings import METHODS, Settings
 
@@ -74,14 +74,9 @@ def _falloff_key(settings: Settings) -> dict:
 
 
 def _frame_radius(gbuffer):
-    """The radius ``ssffao ao`` would pick without ``--radius``: the G-buffer's, else a
-    quarter of the median finite depth (1 for an all-sky frame)."""
-    if gbuffer.radius is not None:
-        return float(gbuffer.radius), "gbuffer"
-    d = gbuffer.depth[np.isfinite(gbuffer.depth)]
-    if d.size == 0:
-        return 1.0, "median"
-    return float(0.25 * np.median(d)), "median"
+    """The radius ``ssffao ao`` would pick without ``--radius``
+    (:func:`ssffao.api.default_radius`) and where it came from (for the manifest)."""
+    return default_radius(gbuffer), "gbuffer" if gbuffer.radius is not None else "median"
 
 
 def _numba_threads(threads):

@@ -10,11 +10,13 @@ A camera path is a JSON list of cameras, each
 
 from __future__ import annotations
 
-import json
 import math
 import os
 
 import numpy as np
+
+from .. import validation as V
+from ..io.jsonfile import read_json
 
 __all__ = ["read_camera_path", "orbit_cameras", "DEFAULT_VFOV", "DEFAULT_UP"]
 
@@ -25,34 +27,11 @@ DEFAULT_UP = (0.0, 1.0, 0.0)
 # -- camera paths ---------------------------------------------------------------------
 
 def _vec3(value, what):
-    try:
-        a = [float(x) for x in value]
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} must be a list of 3 numbers, got {value!r}") from None
-    if len(a) != 3 or not all(math.isfinite(x) for x in a):
-        raise ValueError(f"{what} must be 3 finite numbers, got {value!r}")
-    return tuple(a)
-
-
-def _number(value, what, *, lo=None, hi=None, lo_open=False, integer=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{what} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{what} must be finite, got {value!r}")
-    if integer:
-        if v != int(v):
-            raise ValueError(f"{what} must be an integer, got {value!r}")
-        v = int(v)
-    if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise ValueError(f"{what} must be {'>' if lo_open else '>='} {lo}, got {value!r}")
-    if hi is not None and not v < hi:
-        raise ValueError(f"{what} must be below {hi}, got {value!r}")
-    return v
+    return V.vector(value, what, 3)
 
 
 def _vfov(value, what):
-    return _number(value, what, lo=0.0, hi=180.0, lo_open=True)
+    return V.positive(value, what, hi=180.0, hi_open=True)
 
 
 _CAMERA_KEYS = ("eye", "target", "up", "vfov_deg")
@@ -95,12 +74,12 @@ def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
     for key in ("frames", "target", "radius"):
         if key not in o:
             raise ValueError(f"orbit: missing {key!r}")
-    n = _number(o["frames"], "orbit 'frames'", lo=1, integer=True)
+    n = V.integer(o["frames"], "orbit 'frames'", lo=1)
     target = _vec3(o["target"], "orbit 'target'")
-    radius = _number(o["radius"], "orbit 'radius'", lo=0.0, lo_open=True)
-    height = _number(o.get("height", 0.0), "orbit 'height'")
+    radius = V.positive(o["radius"], "orbit 'radius'")
+    height = V.real(o.get("height", 0.0), "orbit 'height'")
     vfov = _vfov(o.get("vfov_deg", DEFAULT_VFOV), "orbit 'vfov_deg'")
-    start = _number(o.get("start_deg", 0.0), "orbit 'start_deg'")
+    start = V.real(o.get("start_deg", 0.0), "orbit 'start_deg'")
     up = _vec3(o.get("up", DEFAULT_UP), "orbit 'up'")
     cams = []
     for i in range(n):
@@ -135,7 +114,7 @@ def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]
     obj = path_or_obj
     if isinstance(path_or_obj, (str, os.PathLike)):
         where = f"camera path {os.fspath(path_or_obj)}"
-        obj = _read_json(path_or_obj, "camera path")
+        obj = read_json(path_or_obj, "camera path")
     defaults = dict(defaults or {})
     try:
         if isinstance(obj, dict):
@@ -165,19 +144,8 @@ def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]
                 raise ValueError(f"camera {i}: eye and target must differ")
             cams.append(cam)
         return cams
-    except ValueError as exc:
+    except (TypeError, ValueError) as exc:
         raise ValueError(f"{where}: {exc}") from None
-
-
-def _read_json(path, what):
-    spath = os.fspath(path)
-    try:
-        with open(spath, encoding="utf-8") as f:
-            return json.load(f)
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{what} not found: {spath}") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"cannot read {what} {spath}: {exc}") from None
 
 
 def _is_camera_path(obj) -> bool:
@@ -270,9 +238,8 @@ def _orbit_of(path_obj):
     obj = path_obj
     if isinstance(path_obj, (str, os.PathLike)):
         try:
-            with open(path_obj, encoding="utf-8") as fh:
-                obj = json.load(fh)
-        except (OSError, UnicodeDecodeError, ValueError):
+            obj = read_json(path_obj, "camera path")
+        except (OSError, ValueError):
             return None
     if isinstance(obj, dict) and isinstance(obj.get("orbit"), dict):
         return obj["orbit"]

@@ -1,9 +1,9 @@
 """The sheet sampler of :mod:`ssffao.geometry` as a Numba device function.
 
-The buffer is the sheet parameter ``q``: ``1/d`` under perspective, ``d`` for
-orthographic, and ``<= 0`` for sky (:func:`ssffao.geometry.sheet_param`), so "valid" is
-just ``q > 0`` at the vertices. The kernels receive it as a ``SheetC`` record: its
-address (:mod:`ssffao.fast.memory`), shape and camera kind.
+The buffer is the sheet parameter ``q`` of :func:`ssffao.geometry.sheet_param` (``1/d``
+under perspective, ``d`` for orthographic) with sky stored as ``-1``, so "valid" is just
+``q > 0`` at the vertices. The kernels receive it as a ``SheetC`` record: its address
+(:mod:`ssffao.fast.memory`), shape and camera kind.
 """
 
 from __future__ import annotations
@@ -29,7 +29,14 @@ SheetC = namedtuple("SheetC", [
 
 
 def sheet_param(depth, perspective: bool) -> np.ndarray:
-    """The kernels' ``q`` buffer (C-contiguous float64): ``1/d`` or ``d``, sky ``-1``."""
+    """The kernels' ``q`` buffer (C-contiguous float64): ``1/d`` or ``d``, sky ``-1``.
+
+    Finite depths give the values of :func:`ssffao.geometry.sheet_param`; sky differs on
+    purpose. The reference leaves sky as ``1/inf = 0`` or ``inf`` and tests the depth
+    (``isfinite``) at each vertex; a kernel reads only ``q``, and orthographic sky
+    (``inf``) would pass its one-comparison test ``q > 0``, so sky gets a value below
+    every valid ``q`` for both camera kinds.
+    """
     d = np.asarray(depth, np.float64)
     with np.errstate(divide="ignore"):
         q = 1.0 / d if perspective else d.copy()

@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from .config import JIT, PARALLEL
-from .farfield import half_width
+from .farfield import _rises, half_width
 from .slices import receiver_frame
 
 __all__ = ["reach_own", "reach_window", "window_slope", "sky_ranges", "reach_ranges",
@@ -107,11 +107,12 @@ def reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, 
 def level_cap(r_max: float, b0: int, ratio: float, n_levels: int) -> int:
     """The highest LOD level a bin starting within ``r_max`` pixels of its receiver can
     have: a level ``l`` is taken at boundary distance ``r`` only if
-    ``B0 2^l <= ratio (r + B0 2^l / 2)``."""
+    ``B0 2^l <= ratio (r + B0 2^l / 2)`` (the schedule's rule, :func:`_rises`, which
+    grows with ``r``: evaluated at ``r_max`` ahead of a receiver at 0)."""
     level = 0
     while level + 1 < n_levels:
         nxt = b0 << (level + 1)
-        if nxt > ratio * (r_max + nxt / 2.0):
+        if not _rises(nxt, ratio, r_max, 1, 0.0):
             break
         level += 1
     return level

@@ -54,6 +54,7 @@ import math
 import numpy as np
 import trimesh
 
+from .. import validation as V
 from .spec import SceneSpec
 
 __all__ = [
@@ -76,10 +77,7 @@ _EYE_HEIGHT = 1.7
 
 def _check_detail(detail: float) -> float:
     """Validate ``detail`` (a positive finite scale factor)."""
-    detail = float(detail)
-    if not math.isfinite(detail) or detail <= 0:
-        raise ValueError(f"detail must be a positive finite number, got {detail}")
-    return detail
+    return V.positive(detail, "detail")
 
 
 def _scaled(n: float, detail: float, minimum: int) -> int:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import validation as V
 from ..camera import OrthographicCamera, PerspectiveCamera, look_at
 from ..gbuffer import GBuffer
 
@@ -50,8 +51,7 @@ def mesh_to_view(mesh, view_matrix):
 
 def guard_from_fraction(width: int, height: int, fraction: float):
     """Guard band ``(gx, gy)`` of ``fraction`` of the inner size per side (rounded)."""
-    if not (0 <= fraction <= 1):
-        raise ValueError(f"guard fraction must be in [0, 1], got {fraction}")
+    fraction = V.real(fraction, "guard fraction", lo=0.0, hi=1.0)
     return int(round(width * fraction)), int(round(height * fraction))
 
 
@@ -103,11 +103,11 @@ def render_gbuffer(mesh, eye, target, *, vfov_deg: float = 60.0, size=(320, 180)
     if width < 2 or height < 2:
         raise ValueError(f"image size must be at least 2 x 2, got {size}")
     if isinstance(guard, (tuple, list)):
-        gx, gy = (int(g) for g in guard)
-        if gx < 0 or gy < 0:
-            raise ValueError(f"guard band must be >= 0, got {guard}")
+        if len(guard) != 2:
+            raise ValueError(f"guard band must be (gx, gy), got {guard}")
+        gx, gy = (V.integer(g, f"guard band {n}", lo=0) for g, n in zip(guard, ("gx", "gy")))
     else:
-        gx, gy = guard_from_fraction(width, height, float(guard))
+        gx, gy = guard_from_fraction(width, height, guard)
     view = look_at(eye, target, up)
     if orthographic_height is None:
         camera = PerspectiveCamera.from_fov(vfov_deg, width, height, gx=gx, gy=gy)
