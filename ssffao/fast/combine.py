@@ -29,18 +29,18 @@ import numpy as np
 
 from ..gbuffer import GBuffer, unit_scale
 from ..reference.combine import ObscuranceResult
-from ..reference.schedule import near_field_end  # noqa: F401 (same rule, integer form below)
 from ..reference.slices import directions
 from ..settings import METHODS, Settings
-from .config import INLINE, JIT, PARALLEL
+from .config import JIT, PARALLEL
 from .constants import (M_DENSE, M_MIPMAP, M_SPARSE, M_SSFFAO, METHOD_CODES,
                         camera_constants, direction_constants, falloff_constants,
                         march_constants)
-from .farfield import far_march, half_width
+from .farfield import far_march
 from .mipmap import depth_pyramid, empty_pyramid, pack_pyramid, point_far_march
 from .nearfield import near_march
 from .proxy import build_packed, empty_proxy, n_levels, sweep_grid
 from .receivers import receivers
+from .schedule import half_width, near_end_int
 from .sheet import sheet_constants, sheet_param
 from .skips import (kappa_range, level_cap, reach_own, reach_ranges, reach_window,
                     sky_ranges, window_slope, _receiver_reach)
@@ -52,14 +52,6 @@ __all__ = ["ObscuranceResult", "ambient_obscurance"]
 _BLOCK = 128
 _STATS = ("near_samples", "far_samples", "near_raises", "far_raises", "near_wide_raises",
           "far_wide_raises", "stopped_by_reach")
-
-
-@numba.njit(**JIT)
-def near_end_int(s_p, sigma, near_radius, b0):
-    """``x_0`` of :func:`ssffao.reference.schedule.near_field_end`, as an integer."""
-    if sigma > 0:
-        return b0 * int(math.ceil((s_p + near_radius) / b0))
-    return b0 * int(math.floor((s_p - near_radius) / b0))
 
 
 # the state of one receiver-direction between the phases of a block (a record per receiver)

@@ -15,8 +15,8 @@ import numpy as np
 from ..reference.mipmap import depth_pyramid, mip_level  # noqa: F401 (pure setup, shared)
 from .config import INLINE, JIT
 from .memory import address, load_f64, load_i64, load_u8
+from .schedule import level_run
 from .sheet import on_hull, sample_sheet
-from .farfield import level_run
 from .slices import PREV_POINT, PREV_SKIRT, above_horizon, raise_interval
 
 __all__ = ["depth_pyramid", "mip_level", "PyramidC", "pack_pyramid", "sample_pyramid",

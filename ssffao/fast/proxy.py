@@ -30,8 +30,7 @@ from .sheet import sample_sheet, sheet_constants, sheet_param
 from .slices import ray_xy, t_axis_jit
 
 __all__ = ["SweepGrid", "ProxyLevel", "Proxy", "ProxyC", "sweep_grid", "n_levels",
-           "line_samples", "proxy_bins", "proxy_lod", "running_sums", "sector_average",
-           "build_proxy", "build_packed", "sector_sums"]
+           "running_sums", "build_proxy", "build_packed", "sector_sums"]
 
 ProxyC = namedtuple("ProxyC", [
     "data",      # (rows, 4) float64: running (sum a, sum b, count) over lines, full window
@@ -54,41 +53,6 @@ def line_ray(cam, thx, thy, ca, sa, li):
         return rho, 1.0
     q = thx * ry - thy * rx
     return rho, math.sqrt(1.0 + q * q)
-
-
-@numba.njit(**PARALLEL)
-def _line_samples(sh, cam, alpha, line0, m0, a, b, valid):
-    nl, ns = a.shape
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    thx, thy, tlen = t_axis_jit(cam, alpha)
-    for i in numba.prange(nl):
-        li = line0 + i + 0.5
-        rho0, kappa = line_ray(cam, thx, thy, ca, sa, li)
-        for k in range(ns):
-            s = m0 + k + 0.5
-            d = sample_sheet(sh, s * ca - li * sa, s * sa + li * ca)
-            if d < math.inf:
-                rho = rho0 + s * tlen
-                if cam.persp:
-                    a[i, k], b[i, k] = d * rho, d * kappa
-                else:
-                    a[i, k], b[i, k] = rho, d
-                valid[i, k] = True
-            else:
-                valid[i, k] = False
-                a[i, k], b[i, k] = 0.0, 1.0
-
-
-def line_samples(gbuffer: GBuffer, grid: SweepGrid):
-    """Same as :func:`ssffao.reference.proxy.line_samples`."""
-    a = np.empty((grid.n_lines, grid.n_steps))
-    b = np.empty_like(a)
-    valid = np.empty(a.shape, bool)
-    cam = camera_constants(gbuffer.camera)
-    q = sheet_param(gbuffer.depth, cam.persp)
-    _line_samples(sheet_constants(q, cam.persp), cam, grid.alpha, grid.line0, grid.m0, a, b,
-                  valid)
-    return a, b, valid
 
 
 @numba.njit(**JIT)
@@ -296,66 +260,6 @@ def build_proxy(gbuffer: GBuffer, settings: Settings, alpha: float, *, max_level
     return Proxy(grid, levels)
 
 
-def proxy_bins(gbuffer: GBuffer, grid: SweepGrid, b0: int, views: int = 1,
-               tilt_deg: float = 15.0, m_range=None) -> ProxyLevel:
-    """Level 0 of one orientation (the reference's :func:`proxy_bins` of
-    :func:`line_samples`)."""
-    s = Settings(b0=b0, views=views, view_tilt_deg=tilt_deg, lod=False)
-    _, nb, k0, points, valid, support = _build(gbuffer, s, grid, 1, m_range)
-    return ProxyLevel(0, b0, int(k0[0]), points, valid, support if views == 2 else None)
-
-
-def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> ProxyLevel:
-    """Same as :func:`ssffao.reference.proxy.proxy_lod`: ``fine`` as the level-0 bins of a
-    two-level layout, the coarser level built by the line kernel."""
-    nl = fine.points.shape[0]
-    k0 = fine.k0 // 2
-    nb = (fine.k0 + fine.n_bins - 1) // 2 - k0 + 1
-    points = np.empty((nl, nb, 2))
-    valid = np.empty((nl, nb), bool)
-    support = np.empty((nl, nb, 2))
-    fine_support = fine.support if fine.support is not None else np.zeros((nl, fine.n_bins, 2))
-    _lod(fine.points, fine.valid, fine_support, views, math.radians(tilt_deg),
-         fine.k0 - 2 * k0, points, valid, support)
-    return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid,
-                      support if views == 2 else None)
-
-
-@numba.njit(**JIT)
-def _lod(fp, fv, fs, views, tilt, shift, points, valid, support):
-    """The next coarser level alone (as :func:`_build_lines` forms it per line)."""
-    nl, nb = valid.shape
-    nf = fv.shape[1]
-    sb, cb = math.sin(tilt), math.cos(tilt)
-    for i in range(nl):
-        for c_ in range(nb):
-            k = c_
-            valid[i, c_] = False
-            points[i, c_, 0] = 0.0
-            points[i, c_, 1] = 0.0
-            support[i, c_, 0] = -math.inf
-            support[i, c_, 1] = -math.inf
-            for c in range(2):
-                f = 2 * k + c - shift
-                if f < 0 or f >= nf or not fv[i, f]:
-                    continue
-                if views == 1:
-                    if (not valid[i, c_]) or fp[i, f, 1] < points[i, c_, 1]:
-                        points[i, c_, 0] = fp[i, f, 0]
-                        points[i, c_, 1] = fp[i, f, 1]
-                else:
-                    support[i, c_, 0] = max(support[i, c_, 0], fs[i, f, 0])
-                    support[i, c_, 1] = max(support[i, c_, 1], fs[i, f, 1])
-                valid[i, c_] = True
-            if views == 2:
-                if valid[i, c_]:
-                    points[i, c_, 0], points[i, c_, 1] = _end_point(support[i, c_, 0],
-                                                                    support[i, c_, 1], sb, cb)
-                else:
-                    support[i, c_, 0] = 0.0
-                    support[i, c_, 1] = 0.0
-
-
 def running_sums(level: ProxyLevel) -> ProxyLevel:
     """Same as :func:`ssffao.reference.proxy.running_sums` (float64 sums)."""
     nl, nb = level.valid.shape
@@ -393,30 +297,3 @@ def sector_sums(data, base, nb, nl, line, k, h):
         hi = 4 * (row + h + 1)
     return (load_f64(data, hi) - load_f64(data, lo),
             load_f64(data, hi + 1) - load_f64(data, lo + 1), 2 * h + 1)
-
-
-@numba.njit(**JIT)
-def _sector_sums_at(data, nb, nl, line, k, h):
-    return sector_sums(data, 0, nb, nl, line, k, h)
-
-
-def sector_average(level: ProxyLevel, line, bin_, half_width):
-    """Same as :func:`ssffao.reference.proxy.sector_average`."""
-    nl = level.valid.shape[0]
-    nb = level.n_bins
-    data = np.empty(((nl + 1) * nb, 4))
-    _running_sums(np.ascontiguousarray(level.points), np.ascontiguousarray(level.valid),
-                  np.zeros(1, np.int64), np.array([nb], np.int64), np.zeros(1, np.int64), data)
-    line = np.asarray(line, np.int64)
-    bin_ = np.asarray(bin_, np.int64)
-    half_width = np.broadcast_to(np.asarray(half_width, np.int64), line.shape)
-    out = np.zeros(line.shape + (2,))
-    ok = np.zeros(line.shape, bool)
-    addr = address(data, np.float64)
-    for i in range(line.size):
-        sa, sb, n = _sector_sums_at(addr, nb, nl, int(line.flat[i]), int(bin_.flat[i]),
-                                    int(half_width.flat[i]))
-        if n > 0:
-            out.reshape(-1, 2)[i] = sa / n, sb / n
-            ok.flat[i] = True
-    return out, ok

@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from .config import JIT, PARALLEL
-from .farfield import _rises, half_width
+from .schedule import _rises, half_width
 from .slices import receiver_frame
 
 __all__ = ["reach_own", "reach_window", "window_slope", "sky_ranges", "reach_ranges",

@@ -2,7 +2,7 @@
 
 From receiver ``P`` at screen point ``X_P`` the march samples the sheet
 (:func:`ssffao.geometry.sample_sheet`) at ``X_P + t e_j`` for the distances ``t`` of
-:func:`march_distances`, carries each sample into the slice plane
+:func:`march_samples`, carries each sample into the slice plane
 (:func:`~ssffao.reference.slices.plane_coords`; the points of ``P``'s own screen line lie
 in ``P``'s slice plane exactly) and updates the horizon
 (:func:`~ssffao.reference.slices.horizon_update`). It stops at the buffer's edge, or at a
@@ -29,12 +29,11 @@ import numpy as np
 from ..geometry import HULL_TOL, on_hull, sample_sheet, sheet_param
 from ..gbuffer import GBuffer
 from ..settings import Settings
-from .receivers import Receivers, receivers
-from .slices import (HorizonState, directions, horizon_update, obscurance, plane_coords,
-                     receiver_frame, slice_weights)
+from .receivers import Receivers
+from .slices import HorizonState, horizon_update, plane_coords, receiver_frame
 
-__all__ = ["march_samples", "march_distances", "march_stencil", "sample_at_offsets",
-           "dense_march", "start_state", "dense_ao"]
+__all__ = ["march_samples", "march_stencil", "sample_at_offsets", "dense_march",
+           "start_state"]
 
 
 EDGE_GENERIC, EDGE_COLUMN, EDGE_ROW, EDGE_DIAGONAL = -1, 0, 1, 2
@@ -69,11 +68,6 @@ def march_samples(alpha: float, limit: float, settings: Settings):
         kind = np.concatenate([kind, np.full(len(k), EDGE_GENERIC)])
     sel = t < limit
     return t[sel], kind[sel]
-
-
-def march_distances(alpha: float, limit: float, settings: Settings) -> np.ndarray:
-    """The distances of :func:`march_samples`."""
-    return march_samples(alpha, limit, settings)[0]
 
 
 def march_stencil(alpha: float, dists, kinds):
@@ -160,7 +154,7 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
                 settings: Settings, *, limit=np.inf) -> HorizonState:
     """March along ``alpha`` from every receiver, updating ``state`` in place.
 
-    Samples at the :func:`march_distances` ``t`` while ``t < limit`` (array or scalar,
+    Samples at the :func:`march_samples` ``t`` while ``t < limit`` (array or scalar,
     pixels) and the sample lies on the buffer's sheet.
     """
     h, w = gbuffer.shape
@@ -194,16 +188,3 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
                        camera_perspective=gbuffer.camera.is_perspective,
                        nodes=settings.quadrature, mode=settings.falloff_distance, active=active)
     return state
-
-
-def dense_ao(gbuffer: GBuffer, settings: Settings) -> np.ndarray:
-    """Obscurance ``A`` of every inner pixel by the dense estimator, ``(H', W')``
-    (sky pixels: 0)."""
-    rec = receivers(gbuffer)
-    n = settings.directions
-    integrals = np.zeros((n, len(rec)))
-    for j, alpha in enumerate(directions(n)):
-        state = dense_march(gbuffer, rec, alpha, start_state(gbuffer, rec, alpha), settings)
-        integrals[j] = state.integral
-    weights = slice_weights(gbuffer.camera, rec.u, rec.v, n)
-    return rec.scatter(obscurance(integrals, weights), gbuffer)

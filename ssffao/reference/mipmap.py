@@ -22,8 +22,6 @@ under-occlusion.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..geometry import on_hull

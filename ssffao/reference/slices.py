@@ -81,7 +81,7 @@ from ..camera import Camera
 
 __all__ = [
     "directions", "orientation_of", "plane_coords", "receiver_frame", "slice_weights",
-    "tangent_angle", "horizon_angle", "occluded_measure", "HorizonState", "horizon_update",
+    "tangent_angle", "occluded_measure", "HorizonState", "horizon_update",
     "obscurance",
 ]
 
@@ -213,11 +213,6 @@ def tangent_angle(c, s):
     return np.arctan2(c, -s)
 
 
-def horizon_angle(w, vv, t):
-    """Angle from ``V`` of the horizon vectors ``w`` (``(…, 2)``)."""
-    return np.arctan2(np.sum(w * t, axis=-1), np.sum(w * vv, axis=-1))
-
-
 def occluded_measure(theta_lo, theta_hi, c, s):
     """``G(theta_hi) - G(theta_lo)``: the cosine-weighted measure of
     ``[theta_lo, theta_hi]`` in a half-slice (``F = 1``)."""
@@ -289,12 +284,6 @@ class HorizonState:
         ``w . V > cot(theta_h) (w . t)``."""
         with np.errstate(divide="ignore", invalid="ignore"):
             return self.h[..., 0] / self.h[..., 1]
-
-    def copy(self):
-        other = HorizonState.__new__(HorizonState)
-        for k, val in self.__dict__.items():
-            other.__dict__[k] = val.copy() if isinstance(val, np.ndarray) else val
-        return other
 
 
 def _clip_to_footprint(q0, s, edge, kind, perspective):

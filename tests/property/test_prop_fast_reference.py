@@ -22,11 +22,12 @@ from hypothesis import given, strategies as st
 
 from ssffao import testing as T
 from ssffao.fast import combine as fcombine
-from ssffao.fast import proxy as fproxy
 from ssffao.fast import slices as fslices
 from ssffao.reference import combine as rcombine
 from ssffao.reference import proxy as rproxy
 from ssffao.reference import slices as rslices
+
+import fast_stages as fproxy
 
 STAGE_RTOL = 1e-12
 PROXY_AO_ATOL = 1e-6

@@ -12,9 +12,10 @@ import pytest
 from hypothesis import given, strategies as st
 
 from ssffao import testing as T
-from ssffao.fast import proxy as fproxy
 from ssffao.reference import proxy as rproxy
 from ssffao.settings import Settings
+
+import fast_stages as fproxy
 
 IMPLS = {"reference": rproxy, "fast": fproxy}
 alphas = st.floats(0.0, math.pi, exclude_max=True)
