@@ -13,7 +13,8 @@ import click
 bake = click.Command("bake", help="(loading)")
 
 from .bake.methods import BAKE_METHODS, DEFAULT_RAYS, OBJECT_SPACE  # noqa: E402
-from .cli import SsffaoError, _size, _triple, ao_options, main  # noqa: E402
+from .cli import (SsffaoError, _output, _size, _triple, ao_options, main,  # noqa: E402
+                  output_options)
 
 
 def _bake_ao_options(f):
@@ -93,20 +94,23 @@ def _orbit(frames, radius, height, start, target, up, vfov):
               help=f"Rays per pixel of --method object-space (default {DEFAULT_RAYS}).")
 @click.option("--seed", type=click.IntRange(0), default=None,
               help="Seed of the rays of --method object-space (default 0).")
-@click.option("--progress/--no-progress", default=True, show_default=True)
+# the bar is on by default; --progress is still accepted (it was once the pair's other half)
+@click.option("--progress", "_progress", is_flag=True, hidden=True)
 @_bake_ao_options
+@output_options
 def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
          orbit_height, orbit_start, target, up, vfov, size, guard, fmt, threads, rays, seed,
-         progress, method, directions, b0, views, lod, near_radius, far_only, falloff, radius,
-         impl):
+         _progress, method, directions, b0, views, lod, near_radius, far_only, falloff, radius,
+         impl, quiet, no_progress, as_json):
     """Bake AO for many frames: G-buffer .npz files, depth images with a camera JSON,
     folders and globs of them, or a mesh (files, scene:NAME or shared:NAME) along a
     camera path or orbit.
 
     Exit status 0 when every frame is done or skipped, 1 when any failed (the manifest
-    has its error).
+    has its error; each failure is also one line on stderr, with --quiet too).
     """
     from . import bake as bk
+    o = _output(quiet, no_progress, as_json)
     if method != OBJECT_SPACE:
         given = [k for k, v in (("--rays", rays), ("--seed", seed)) if v is not None]
         if given:
@@ -118,13 +122,16 @@ def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
         raise click.BadParameter("--vfov must be between 0 and 180 degrees")
     view_defaults = {k: v for k, v in (("vfov_deg", vfov), ("up", up)) if v is not None}
     if radius is None:
-        click.echo("note: no --radius given; each frame uses the radius stored with its "
-                   "G-buffer or scene, else a quarter of its median depth (the manifest "
-                   "records it)", err=True)
+        o.note("no --radius given; each frame uses the radius stored with its G-buffer or "
+               "scene, else a quarter of its median depth (the manifest records it)")
+    if method != OBJECT_SPACE and impl == "fast":
+        from ._jitcache import kernels_cached
+        if not kernels_cached():
+            o.status("compiling kernels (first run only, about a minute)")
     t0 = time.perf_counter()
     try:
         rows = bk.bake(inputs, out_dir, settings=settings, method=method, impl=impl,
-                       resume=resume, scheduler=scheduler, progress=progress, camera=camera,
+                       resume=resume, scheduler=scheduler, progress=o.progress, camera=camera,
                        orbit=orbit, view_defaults=view_defaults, size=size, guard=guard,
                        fmt=fmt, auto_radius=radius is None, threads=threads,
                        rays=DEFAULT_RAYS if rays is None else rays,
@@ -141,9 +148,15 @@ def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
         if r["status"] == "failed":
             click.echo(f"failed: {r['frame']}: {r['error']}", err=True)
     rate = counts["ok"] / (elapsed / 60) if elapsed > 0 else 0.0
-    click.echo(f"baked {len(rows)} frames into {out_dir}: {counts['ok']} done, "
-               f"{counts['skipped']} skipped, {counts['failed']} failed in {elapsed:.1f} s "
-               f"({rate:.1f} frames/min)")
+    line = (f"baked {len(rows)} frames into {out_dir}: {counts['ok']} done, "
+            f"{counts['skipped']} skipped, {counts['failed']} failed in {elapsed:.1f} s "
+            f"({rate:.1f} frames/min)")
+    o.result(line, {"out": out_dir, "manifest": f"{out_dir}/{bk.MANIFEST_NAME}",
+                    "frames": len(rows), "done": counts["ok"], "skipped": counts["skipped"],
+                    "failed": counts["failed"], "seconds": elapsed,
+                    "frames_per_minute": rate,
+                    "failures": [{"frame": r["frame"], "error": r["error"]} for r in rows
+                                 if r["status"] == "failed"]})
     if counts["failed"]:
         raise SystemExit(1)
 

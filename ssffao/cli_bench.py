@@ -7,6 +7,13 @@ from __future__ import annotations
 
 import click
 
+# ``ssffao.cli`` registers this module's ``bench`` when it is imported; if this module is
+# imported first, that registration finds this placeholder, and the real command replaces
+# it at the end of the module (as in :mod:`ssffao.cli_bake`).
+bench = click.Command("bench", help="(loading)")
+
+from .cli import _output, main, output_options  # noqa: E402
+
 __all__ = ["bench"]
 
 
@@ -35,22 +42,49 @@ __all__ = ["bench"]
                    "~/.cache/ssffao).")
 @click.option("--scaling/--no-scaling", default=True, show_default=True,
               help="Run the scaling checks (radius, resolution, threads, skips).")
+@click.option("--threads", type=click.IntRange(1), default=None,
+              help="Numba threads of every timed run but the thread check, and the cores "
+                   "the ray tracer's time is divided by (default: all cores).")
 @click.option("--list-methods", is_flag=True, help="Print the method grid and exit.")
+@output_options
 def bench(quick, out, scenes, sizes, falloffs, methods, repeats, truth_rays, cache, scaling,
-          list_methods):
-    """Time every method against its error; write tables, a CSV and plots to --out."""
+          threads, list_methods, quiet, no_progress, as_json):
+    """Time every method against its error; write tables, a CSV and plots to --out.
+
+    Progress lines go to stdout (to stderr with --json, nowhere with --quiet).
+    """
     from .bench import FULL_METHODS, QUICK_METHODS, config_from_options, run_benchmark
+    o = _output(quiet, no_progress, as_json)
     if list_methods:
         quick_names = {m.name for m in QUICK_METHODS}
-        for m in FULL_METHODS:
-            click.echo(f"{m.name}{'  (quick)' if m.name in quick_names else ''}")
+        o.result("\n".join(f"{m.name}{'  (quick)' if m.name in quick_names else ''}"
+                           for m in FULL_METHODS),
+                 {"methods": [{"name": m.name, "family": m.family,
+                               "quick": m.name in quick_names} for m in FULL_METHODS]})
         return
     try:
         config = config_from_options("quick" if quick else "full", scenes=scenes, sizes=sizes,
                                      falloffs=falloffs, methods=methods, repeats=repeats,
-                                     cache=cache, scaling=scaling, truth_rays=truth_rays)
+                                     cache=cache, scaling=scaling, truth_rays=truth_rays,
+                                     run_threads=threads)
     except (TypeError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
-    result = run_benchmark(config, out, log=lambda line: click.echo(line))
-    click.echo(f"tables: {out}/results.md, {out}/results.csv ({len(result.rows)} rows, "
-               f"{result.seconds / 60:.1f} min)")
+    if o.quiet:
+        def log(line):
+            pass
+    else:
+        def log(line):
+            click.echo(line, err=o.as_json)
+    result = run_benchmark(config, out, log=log)
+    targets = result.targets
+    o.result(f"tables: {out}/results.md, {out}/results.csv ({len(result.rows)} rows, "
+             f"{result.seconds / 60:.1f} min)",
+             {"out": out, "results": f"{out}/results.md", "csv": f"{out}/results.csv",
+              "rows": result.rows, "truths": result.truths, "targets": targets,
+              "targets_passed": sum(t["passed"] for t in targets),
+              "targets_checked": len(targets), "scaling": result.scaling,
+              "machine": result.machine, "seconds": result.seconds,
+              "files": [str(f) for f in result.files]})
+
+
+main.add_command(bench)

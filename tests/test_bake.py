@@ -291,6 +291,27 @@ def test_cli_depth_images_exr_and_resume(tmp_path, gbuffers):
     assert r.exit_code == 1 and "input not found" in r.output
 
 
+def test_cli_quiet_json_and_threads(tmp_path, gbuffers):
+    """--quiet prints only errors (a failed frame's line; exit status 1); --json prints one
+    JSON object on stdout with the counts and the failures, notes going to stderr; the
+    old --progress flag is still accepted."""
+    src = write_gbuffers(tmp_path / "in", gbuffers, 2)
+    (src / "f_001.npz").write_bytes(b"PK\x03\x04 this is no zip file")
+    args = (src, "--directions", 8, "--threads", 1)
+    r = run_cli(*args, "--out", tmp_path / "q", "--quiet")
+    assert r.exit_code == 1
+    assert r.stdout == "" and "failed: f_001" in r.stderr and "note:" not in r.stderr
+    assert (tmp_path / "q" / "f_000.npy").exists()
+    r = run_cli(*args, "--out", tmp_path / "j", "--json")
+    assert r.exit_code == 1
+    payload = json.loads(r.stdout)
+    assert (payload["frames"], payload["done"], payload["failed"]) == (2, 1, 1)
+    assert payload["failures"][0]["frame"] == "f_001" and payload["failures"][0]["error"]
+    assert "no --radius given" in r.stderr
+    r = run_cli(*args, "--out", tmp_path / "j", "--resume", "--progress", "--json")
+    assert r.exit_code == 1 and json.loads(r.stdout)["skipped"] == 1
+
+
 def test_missing_dask_is_a_clear_error(tmp_path, gbuffers, monkeypatch):
     src = write_gbuffers(tmp_path / "in", gbuffers, 1)
     monkeypatch.setitem(sys.modules, "distributed", None)

@@ -1,5 +1,7 @@
 """The benchmark writes its outputs (a smoke test: no timing is checked)."""
 
+import json
+
 from ssffao.bench import quick_config, run_benchmark, select_methods
 
 
@@ -16,3 +18,36 @@ def test_bench_writes_table_csv_and_plots(tmp_path):
     assert (out / "pareto-boxes-64x36-rational.png").stat().st_size > 0
     assert (out / "errors" / "boxes-ours-n-8.png").exists()
     assert all(0 <= r["e_A"] < 0.5 and r["ms"] > 0 for r in result.rows)
+
+
+def _bench_cli(*args):
+    from click.testing import CliRunner
+
+    from ssffao.cli import main
+    return CliRunner().invoke(main, ["bench", *map(str, args)])
+
+
+def test_bench_list_methods_as_json():
+    r = _bench_cli("--list-methods", "--json")
+    assert r.exit_code == 0, r.output
+    methods = json.loads(r.stdout)["methods"]
+    assert len(methods) == 45 and sum(m["quick"] for m in methods) == 6
+    assert {"name": "ours N=16", "family": "ours", "quick": True} in methods
+
+
+def test_bench_cli_json_quiet_and_threads(tmp_path):
+    """--json: one JSON object on stdout, the progress lines on stderr; --quiet: nothing
+    printed, the files written; --threads: the Numba threads of the timed runs."""
+    args = ("--scenes", "boxes", "--sizes", "64x36", "--methods", "ours N=8", "--repeats", 0,
+            "--truth-rays", 8, "--no-scaling", "--threads", 1, "--cache", tmp_path / "cache")
+    r = _bench_cli(*args, "--out", tmp_path / "a", "--json")
+    assert r.exit_code == 0, r.output
+    payload = json.loads(r.stdout)
+    assert [row["method"] for row in payload["rows"]] == ["ours N=8"]
+    assert payload["machine"]["numba_threads"] == 1
+    assert payload["results"].endswith("results.md") and payload["targets_checked"] == 0
+    assert "machine:" in r.stderr and "ground truth" in r.stderr
+    r = _bench_cli(*args, "--out", tmp_path / "b", "--quiet")
+    assert r.exit_code == 0, r.output
+    assert r.stdout == "" and r.stderr == ""
+    assert (tmp_path / "b" / "results.md").exists()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from .. import validation as V
 from ..evaluation import PROCEDURAL_SCENES, scene_names
 from ..falloff import make_falloff
 from .methods import BASELINE, FULL_METHODS, QUICK_METHODS, SECOND_BASELINE, select_methods
@@ -62,6 +63,10 @@ class BenchConfig:
         ``~/.cache/ssffao``).
     processes : int or None
         Worker processes of the ground-truth tracer (default: all cores).
+    run_threads : int or None
+        Numba threads of every timed run but the thread check (default: Numba's, all
+        cores); the ray tracer's extrapolated time is divided by it instead of the core
+        count, so both sides get the same cores.
     """
 
     mode: str = "quick"
@@ -85,6 +90,7 @@ class BenchConfig:
     scaling_repeats: int = 1
     cache: str | None = None
     processes: int | None = None
+    run_threads: int | None = None
 
     def __post_init__(self):
         if self.repeats < 0 or self.scaling_repeats < 1:
@@ -96,6 +102,8 @@ class BenchConfig:
             raise ValueError("no methods to benchmark")
         for name in self.falloffs:
             make_falloff(name, 1.0)
+        if self.run_threads is not None:
+            V.integer(self.run_threads, "run_threads", lo=1)
 
     def replace(self, **changes) -> "BenchConfig":
         """A copy with some fields changed."""
@@ -145,7 +153,7 @@ def parse_sizes(text: str) -> tuple:
 
 def config_from_options(mode: str = "quick", *, scenes=None, sizes=None, falloffs=None,
                         methods=None, repeats=None, cache=None, scaling=None,
-                        truth_rays=None) -> BenchConfig:
+                        truth_rays=None, run_threads=None) -> BenchConfig:
     """A :class:`BenchConfig` from command-line style options (comma-separated strings
     or sequences; None keeps the mode's default). ``scenes="all"`` takes every scene
     found; ``methods`` are names of :data:`FULL_METHODS` (``"ours*"`` patterns allowed).
@@ -185,4 +193,6 @@ def config_from_options(mode: str = "quick", *, scenes=None, sizes=None, falloff
         changes["scaling"] = bool(scaling)
     if truth_rays is not None:
         changes["truth_rays"] = int(truth_rays)
+    if run_threads is not None:
+        changes["run_threads"] = int(run_threads)
     return base.replace(**changes)

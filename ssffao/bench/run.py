@@ -24,13 +24,14 @@ from .timing import STAT_COLUMNS, _execute, _median_ms, _rounds
 from .truth import ground_truth
 
 
-def _bench_case(gbuffer, falloff, truth, methods, repeats, *, log, images=None):
+def _bench_case(gbuffer, falloff, truth, methods, repeats, *, log, images=None, cores=None):
     """Warm-up run of every method (errors), then ``repeats`` interleaved timed rounds.
     Returns one row dict per method."""
     rows = {}
     runs = {}
     for m in methods:
-        run = _execute(m, gbuffer, falloff, truth, keep_frame=images is not None)
+        run = _execute(m, gbuffer, falloff, truth, keep_frame=images is not None,
+                       cores=cores)
         err = error_summary(1 - truth.values, 1 - run.values)
         se = float(np.std(np.abs(run.values - truth.values)) / math.sqrt(len(truth.values)))
         rows[m.name] = dict(method=m.name, family=m.family, e_A=err["e_A"], e_5=err["e_5"],
@@ -47,7 +48,7 @@ def _bench_case(gbuffer, falloff, truth, methods, repeats, *, log, images=None):
             f"(warm-up {run.seconds * 1e3:9.1f} ms)")
     for order in _rounds(methods, repeats):
         for m in order:
-            runs[m.name].append(_execute(m, gbuffer, falloff, truth).seconds)
+            runs[m.name].append(_execute(m, gbuffer, falloff, truth, cores=cores).seconds)
     for m in methods:
         # repeats = 0: the warm-up run is the only timing (kernels load from the on-disk
         # cache, so after the first case it is a warm run; the first case pays the load)
@@ -111,6 +112,13 @@ def run_benchmark(config: BenchConfig, out, *, log=print) -> BenchResult:
     log : callable
         Receives one progress line at a time.
     """
+    if config.run_threads is not None:
+        from ..api import _with_threads
+        return _with_threads(config.run_threads, _run, config, out, log)
+    return _run(config, out, log)
+
+
+def _run(config: BenchConfig, out, log) -> BenchResult:
     t_start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -142,7 +150,7 @@ def run_benchmark(config: BenchConfig, out, *, log=print) -> BenchResult:
                     images = _image_writer(out / "errors", scene, g, truth, machine)
                     image_done = True
                 for r in _bench_case(g, f, truth, config.methods, config.repeats, log=log,
-                                     images=images):
+                                     images=images, cores=config.run_threads):
                     rows.append(dict(scene=scene, size=_size_label(size), falloff=fname,
                                      radius=radius, **r))
     targets = check_targets(rows)

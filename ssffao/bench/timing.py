@@ -31,14 +31,14 @@ class _Run:
 
 
 def time_raytrace(gbuffer: GBuffer, falloff: Falloff, rays: int, rows, cols, *,
-                  seed: int = 1000):
+                  seed: int = 1000, cores: int | None = None):
     """Time the screen-space ray tracer on a subset and extrapolate to the full frame.
 
     The tracer runs in one process on the subset and on every fourth receiver of it; a line
     ``t = a + b n`` through both times separates the per-frame cost ``a`` (sheet mesh and
     BVH) from the per-receiver cost ``b``. The full-frame estimate is
-    ``a + b N / cores`` for the frame's ``N`` receivers: perfect scaling over all cores
-    is assumed, which favours the ray tracer.
+    ``a + b N / cores`` for the frame's ``N`` receivers (``cores``: all of them unless
+    given): perfect scaling over the cores is assumed, which favours the ray tracer.
 
     Returns
     -------
@@ -68,16 +68,17 @@ def time_raytrace(gbuffer: GBuffer, falloff: Falloff, rays: int, rows, cols, *,
             b = (t_all - t_q) / (n - q)
             a = max(0.0, t_all - b * n)
     full = int(np.isfinite(gbuffer.depth[gbuffer.inner]).sum())
-    seconds = a + b * full / (os.cpu_count() or 1)
+    seconds = a + b * full / (cores or os.cpu_count() or 1)
     return values, seconds, {"rays_per_second": rays / b, "fixed_seconds": a,
                              "receivers_timed": n, "receivers": full}
 
 
 def _execute(method: BenchMethod, gbuffer, falloff: Falloff, truth: GroundTruth,
-             keep_frame=False) -> _Run:
+             keep_frame=False, cores=None) -> _Run:
     if method.kind == "raytrace":
         values, seconds, stats = time_raytrace(gbuffer, falloff, method.rays, truth.rows,
-                                               truth.cols, seed=1000 + method.rays)
+                                               truth.cols, seed=1000 + method.rays,
+                                               cores=cores)
         return _Run(values, seconds, stats)
     from ..fast.combine import ambient_obscurance
     s = method.settings(falloff.name, falloff.radius)
