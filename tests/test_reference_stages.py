@@ -278,11 +278,29 @@ def test_far_schedule_levels_rise_only_at_aligned_boundaries():
 # -- stage 6 and baselines -------------------------------------------------------------
 
 
-def test_sky_is_neither_receiver_nor_occluder(rng):
+def test_sky_is_not_a_receiver(rng):
     g = _stepped_gbuffer(rng)
     res = ambient_obscurance(g, Settings(radius=2.0))
     assert res.sky.any() and np.all(res.obscurance[res.sky] == 0)
     assert np.all(np.isfinite(res.obscurance))
+
+
+@pytest.mark.parametrize("method", ["ssffao", "mipmap", "sparse", "dense"])
+def test_sky_is_not_an_occluder(method):
+    """A square of sky cut out of a flat floor occludes nothing: every floor pixel keeps
+    the obscurance of the whole floor (0: nothing rises above a plane seen head-on). Were
+    sky read as a surface nearer than the floor (a sentinel such as 0 or -1 taken for a
+    depth), the pixels around the hole would see a wall."""
+    floor = ortho_profile(lambda x: np.zeros_like(x), width=41, height=41)
+    d = floor.depth.copy()
+    d[14:27, 14:27] = np.inf
+    holed = GBuffer(d, floor.camera, floor.gx, floor.gy)
+    s = Settings(radius=8.0, falloff="linear", directions=8)
+    whole = ambient_obscurance(floor, s, method=method).obscurance
+    res = ambient_obscurance(holed, s, method=method)
+    assert res.sky.sum() == 13 * 13
+    np.testing.assert_allclose(whole, 0.0, atol=1e-12)
+    np.testing.assert_allclose(res.obscurance[~res.sky], whole[~res.sky], atol=1e-12)
 
 
 def test_far_only_and_near_plus_far():

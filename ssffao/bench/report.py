@@ -197,15 +197,15 @@ def _markdown(result: BenchResult, out: Path) -> str:
                       f"{rs[0]['method']}, {rs[0]['scene']} {rs[0]['size']} "
                       f"({100 * rs[0]['sky']:.0f}% sky).", "",
                       "| falloff | skips | ms | receivers | far samples | stopped by reach | "
-                      "stopped converged | proxy steps built | skipped | LOD levels skipped |",
-                      "|---|---|---|---|---|---|---|---|---|---|"]
+                      "proxy steps built | skipped | LOD levels skipped |",
+                      "|---|---|---|---|---|---|---|---|---|"]
             for r in rs:
                 def c(k):
                     v = r.get(k)
                     return "-" if v is None else f"{v:,}"
                 lines.append(f"| {r['falloff']} | {r['value']} | {_fmt_ms(r['ms'])} | "
                              f"{c('receivers')} | {c('far_samples')} | {c('stopped_by_reach')} "
-                             f"| {c('stopped_converged')} | {c('proxy_steps_built')} | "
+                             f"| {c('proxy_steps_built')} | "
                              f"{c('proxy_steps_skipped')} | {c('lod_levels_skipped')} |")
             lines += ["", "![skips](skips.png)"]
     lines += ["", "Files: `results.csv` (one row per scene, size, falloff and method), "

@@ -69,10 +69,10 @@ def _scaling(config: BenchConfig, log) -> list:
 
     log("scaling: what the skips save")
     base = select_methods([BASELINE], FULL_METHODS)[0]
+    # skip_converged has no effect any more (see Settings): no variant of its own
     variants = {"all skips": {}, "no sky skip": dict(skip_sky=False),
                 "no reach skip": dict(skip_unreachable=False),
-                "no convergence skip": dict(skip_converged=False),
-                "no skips": dict(skip_sky=False, skip_unreachable=False, skip_converged=False)}
+                "no skips": dict(skip_sky=False, skip_unreachable=False)}
     cases = [((fo, label), g, base, base.settings(fo, radius).replace(**kw))
              for fo in ("rational", "linear") for label, kw in variants.items()]
     for (fo, label), (ms, st) in _time_interleaved(cases, config.scaling_repeats).items():

@@ -154,8 +154,8 @@ def _running_sums(points, valid, lev_off, lev_nb, data_off, data):
         k = col - lev_off[lv]
         nb = 1                          # rows of one column are consecutive
         base = data_off[lv] + k * (nl + 1)
-        sa = 0.0
-        sb = 0.0
+        sum_a = 0.0
+        sum_b = 0.0
         cnt = 0.0
         data[base, 0] = 0.0
         data[base, 1] = 0.0
@@ -164,16 +164,16 @@ def _running_sums(points, valid, lev_off, lev_nb, data_off, data):
         for i in range(nl):
             r = base + i * nb
             if valid[i, col]:
-                sa += points[i, col, 0]
-                sb += points[i, col, 1]
+                sum_a += points[i, col, 0]
+                sum_b += points[i, col, 1]
                 cnt += 1.0
                 run += 1.0
             else:
                 run = 0.0
             data[r, 3] = run
             r1 = r + nb
-            data[r1, 0] = sa
-            data[r1, 1] = sb
+            data[r1, 0] = sum_a
+            data[r1, 1] = sum_b
             data[r1, 2] = cnt
         data[base + nl * nb, 3] = -1.0
         run = 0.0                       # ... and from above: h = min(below, above) - 1
