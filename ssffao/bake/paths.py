@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import validation as V
 from ..io.jsonfile import read_json
+from ..io.schema import Field, check_fields
 
 __all__ = ["read_camera_path", "orbit_cameras", "DEFAULT_VFOV", "DEFAULT_UP"]
 
@@ -34,17 +35,24 @@ def _vfov(value, what):
     return V.positive(value, what, hi=180.0, hi_open=True)
 
 
-_CAMERA_KEYS = ("eye", "target", "up", "vfov_deg")
-_ORBIT_KEYS = ("target", "radius", "height", "frames", "vfov_deg", "start_deg", "up")
+_VECTOR = Field("vector", n=3)
+_ANGLE = Field("number", lo=0.0, lo_open=True, hi=180.0, hi_open=True)
+#: the keys of one camera of a path, and of an orbit (:mod:`ssffao.io.schema` fields)
+CAMERA_FIELDS = {"eye": _VECTOR, "target": _VECTOR, "up": _VECTOR, "vfov_deg": _ANGLE}
+ORBIT_FIELDS = {"target": _VECTOR, "radius": Field("number", lo=0.0, lo_open=True),
+                "height": Field("number"), "frames": Field("integer", lo=1),
+                "vfov_deg": _ANGLE, "start_deg": Field("number"), "up": _VECTOR}
 
 
-def _check_keys(obj: dict, known, what: str):
-    """Unknown keys of a camera or orbit object are an error (``_``-prefixed ones are
-    comments)."""
-    unknown = sorted(k for k in obj if k not in known and not k.startswith("_"))
-    if unknown:
-        raise ValueError(f"{what}: unknown key(s) {', '.join(map(repr, unknown))} "
-                         f"(known: {', '.join(known)})")
+def _checked(obj: dict, fields: dict, what: str) -> dict:
+    """``obj``'s values parsed by ``fields`` (unknown keys are an error, ``_``-prefixed
+    ones comments), the message prefixed by ``what``. Vectors may be any sequence here:
+    the command line and a scene's defaults give tuples."""
+    obj = {k: list(v) if isinstance(v, (tuple, np.ndarray)) else v for k, v in obj.items()}
+    try:
+        return check_fields(obj, fields)
+    except ValueError as exc:
+        raise ValueError(f"{what}: {exc}") from None
 
 
 def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
@@ -68,19 +76,17 @@ def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
     """
     if not isinstance(orbit, dict):
         raise ValueError(f"orbit must be a JSON object, got {type(orbit).__name__}")
-    _check_keys(orbit, _ORBIT_KEYS, "orbit")
-    o = dict(defaults or {})
-    o.update({k: v for k, v in orbit.items() if v is not None})
+    given = {k: v for k, v in orbit.items() if v is not None}
+    _checked(given, ORBIT_FIELDS, "orbit")
+    o = {"height": 0.0, "vfov_deg": DEFAULT_VFOV, "start_deg": 0.0, "up": DEFAULT_UP}
+    o.update({k: v for k, v in (defaults or {}).items() if k in ORBIT_FIELDS})
+    o.update(given)
     for key in ("frames", "target", "radius"):
         if key not in o:
             raise ValueError(f"orbit: missing {key!r}")
-    n = V.integer(o["frames"], "orbit 'frames'", lo=1)
-    target = _vec3(o["target"], "orbit 'target'")
-    radius = V.positive(o["radius"], "orbit 'radius'")
-    height = V.real(o.get("height", 0.0), "orbit 'height'")
-    vfov = _vfov(o.get("vfov_deg", DEFAULT_VFOV), "orbit 'vfov_deg'")
-    start = V.real(o.get("start_deg", 0.0), "orbit 'start_deg'")
-    up = _vec3(o.get("up", DEFAULT_UP), "orbit 'up'")
+    o = _checked(o, ORBIT_FIELDS, "orbit")
+    n, target, radius, height = o["frames"], o["target"], o["radius"], o["height"]
+    vfov, start, up = o["vfov_deg"], o["start_deg"], o["up"]
     cams = []
     for i in range(n):
         t = math.radians(start + 360.0 * i / n)
@@ -131,15 +137,15 @@ def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]
         for i, c in enumerate(obj):
             if not isinstance(c, dict):
                 raise ValueError(f"camera {i} must be an object, got {type(c).__name__}")
-            _check_keys(c, _CAMERA_KEYS, f"camera {i}")
+            given = _checked(c, CAMERA_FIELDS, f"camera {i}")
             for key in ("eye", "target"):
-                if key not in c:
+                if key not in given:
                     raise ValueError(f"camera {i}: missing {key!r}")
-            cam = {"eye": _vec3(c["eye"], f"camera {i} 'eye'"),
-                   "target": _vec3(c["target"], f"camera {i} 'target'"),
-                   "up": _vec3(c.get("up", defaults.get("up", DEFAULT_UP)), f"camera {i} 'up'"),
-                   "vfov_deg": _vfov(c.get("vfov_deg", defaults.get("vfov_deg", DEFAULT_VFOV)),
-                                     f"camera {i} 'vfov_deg'")}
+            view = _checked({"up": given.get("up", defaults.get("up", DEFAULT_UP)),
+                             "vfov_deg": given.get("vfov_deg",
+                                                   defaults.get("vfov_deg", DEFAULT_VFOV))},
+                            CAMERA_FIELDS, f"camera {i}")
+            cam = {"eye": given["eye"], "target": given["target"], **view}
             if cam["eye"] == cam["target"]:
                 raise ValueError(f"camera {i}: eye and target must differ")
             cams.append(cam)
