@@ -295,7 +295,8 @@ def test_sky_is_not_an_occluder(method):
     d = floor.depth.copy()
     d[14:27, 14:27] = np.inf
     holed = GBuffer(d, floor.camera, floor.gx, floor.gy)
-    s = Settings(radius=8.0, falloff="linear", directions=8)
+    # F = 1: an occluder counts at any distance, so a sentinel depth far off is seen too
+    s = Settings(radius=8.0, falloff="constant", directions=8)
     whole = ambient_obscurance(floor, s, method=method).obscurance
     res = ambient_obscurance(holed, s, method=method)
     assert res.sky.sum() == 13 * 13
