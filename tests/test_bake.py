@@ -243,7 +243,10 @@ def test_camera_path_validation(tmp_path):
     assert len(cams) == 4 and np.allclose(cams[0]["eye"], (0, 1, 2))
     assert np.allclose(cams[1]["eye"], (-2, 1, 0))
     for bad, msg in [([], "non-empty list"), ([{"eye": [0, 0, 0]}], "missing 'target'"),
-                     ([{"eye": [0, 0], "target": [1, 1, 1]}], "3 finite numbers"),
+                     ([{"eye": [0, 0], "target": [1, 1, 1]}], "'eye' must be a list of 3 numbers"),
+                     ([{"eye": [0, 0, "a"], "target": [1, 1, 1]}], r"'eye'\[2\] must be a number"),
+                     ({"orbit": {"target": [0, 0, 0], "radius": True, "frames": 2}},
+                      "'radius' must be a number"),
                      ([{"eye": [0, 0, 1], "target": [0, 0, 0], "fov": 3}], "unknown key"),
                      ({"orbit": {"target": [0, 0, 0], "frames": 3}}, "missing 'radius'"),
                      ({"orbit": {"target": [0, 0, 0], "radius": 1, "frames": 0}}, "frames"),
@@ -252,7 +255,10 @@ def test_camera_path_validation(tmp_path):
             bk.read_camera_path(bad)
     p = tmp_path / "p.json"
     p.write_text("[{")
-    with pytest.raises(ValueError, match="cannot read camera path"):
+    with pytest.raises(ValueError, match="camera path .*p.json: invalid JSON"):
+        bk.read_camera_path(p)
+    p.write_text('{"orbit": {"frames": 2, "frames": 3}}')
+    with pytest.raises(ValueError, match="duplicate key 'frames'"):
         bk.read_camera_path(p)
 
 
@@ -283,6 +289,27 @@ def test_cli_depth_images_exr_and_resume(tmp_path, gbuffers):
     assert r.exit_code == 2 and "--orbit-frames" in r.output
     r = run_cli(tmp_path / "missing", "--out", tmp_path / "o3")
     assert r.exit_code == 1 and "input not found" in r.output
+
+
+def test_cli_quiet_json_and_threads(tmp_path, gbuffers):
+    """--quiet prints only errors (a failed frame's line; exit status 1); --json prints one
+    JSON object on stdout with the counts and the failures, notes going to stderr; the
+    old --progress flag is still accepted."""
+    src = write_gbuffers(tmp_path / "in", gbuffers, 2)
+    (src / "f_001.npz").write_bytes(b"PK\x03\x04 this is no zip file")
+    args = (src, "--directions", 8, "--threads", 1)
+    r = run_cli(*args, "--out", tmp_path / "q", "--quiet")
+    assert r.exit_code == 1
+    assert r.stdout == "" and "failed: f_001" in r.stderr and "note:" not in r.stderr
+    assert (tmp_path / "q" / "f_000.npy").exists()
+    r = run_cli(*args, "--out", tmp_path / "j", "--json")
+    assert r.exit_code == 1
+    payload = json.loads(r.stdout)
+    assert (payload["frames"], payload["done"], payload["failed"]) == (2, 1, 1)
+    assert payload["failures"][0]["frame"] == "f_001" and payload["failures"][0]["error"]
+    assert "no --radius given" in r.stderr
+    r = run_cli(*args, "--out", tmp_path / "j", "--resume", "--progress", "--json")
+    assert r.exit_code == 1 and json.loads(r.stdout)["skipped"] == 1
 
 
 def test_missing_dask_is_a_clear_error(tmp_path, gbuffers, monkeypatch):
