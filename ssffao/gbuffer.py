@@ -301,11 +301,16 @@ def unit_scale(gbuffer: GBuffer, settings):
     same factor leave it unchanged) and a power-of-two factor is exact in floating point,
     so this changes no result; it keeps squares and cross products inside float64 for
     scenes modelled at 1e-150 or 1e150. Both implementations call it first. A user
-    falloff function is not rescaled (it is a function of distance as given): such
-    settings are returned as they are. An orthographic pixel more than
-    :data:`ORTHO_PIXEL_RANGE` times larger or smaller than the median depth is refused."""
+    falloff function keeps its values at every distance: it is called with the distance
+    scaled back (exactly), and its table is the same. An orthographic pixel more than
+    :data:`ORTHO_PIXEL_RANGE` times larger or smaller than the median depth is refused,
+    and so is a buffer whose depths span more than float64 can hold at one scale (its
+    nearest or farthest depth would leave float64 at the median's scale)."""
     k = scale_exponent(gbuffer.depth)
     cam = gbuffer.camera
+    finite = np.isfinite(gbuffer.depth)
+    if not finite.any():
+        return gbuffer, settings        # all sky: no receiver, no occluder, nothing to scale
     if not cam.is_perspective:
         ratio = max(cam.sx, cam.sy) / math.ldexp(1.0, k)
         if not 1.0 / ORTHO_PIXEL_RANGE <= ratio <= ORTHO_PIXEL_RANGE:
@@ -314,9 +319,26 @@ def unit_scale(gbuffer: GBuffer, settings):
                              f"{ORTHO_PIXEL_RANGE:g} times larger or smaller is supported")
     if k == 0 or settings.radius is None:
         return gbuffer, settings
-    if getattr(settings.falloff_fn, "_func", None) is not None:
-        return gbuffer, settings
+    d = gbuffer.depth[finite]
+    lo, hi = float(d.min()), float(d.max())
+    # exponents at the scale 2^-k: below -1074 a depth would be 0, above 1024 inf
+    if not (math.frexp(lo)[1] - k > -1074 and math.frexp(hi)[1] - k <= 1024):
+        raise ValueError(f"the depth spans {lo:g} .. {hi:g} (median {np.median(d):g}): "
+                         "more decades than float64 holds at one scale")
+    f = settings.falloff_fn
+    if f._func is not None:
+        return gbuffer.scaled(-k), settings.replace(falloff=_scaled_user_falloff(f, k),
+                                                    radius=math.ldexp(f.radius, -k))
     return gbuffer.scaled(-k), settings.replace(radius=math.ldexp(settings.radius, -k))
+
+
+def _scaled_user_falloff(f, k: int):
+    """User falloff ``f`` for the scene scaled by ``2^-k``: ``F'(d) = F(d 2^k)`` (exact)."""
+    from .falloff import Falloff
+    func = f._func
+    support = None if math.isinf(f.support) else math.ldexp(f.support, -k)
+    return Falloff(f.name, math.ldexp(f.radius, -k), func=lambda d: func(np.ldexp(d, k)),
+                   support=support)
 
 
 def normals_from_depth(depth, camera: Camera) -> np.ndarray:
