@@ -1,0 +1,85 @@
+"""Run the stability matrix and write its table of measured deviations.
+
+    python benchmarks/stability_matrix.py                     # ci profile, prints the table
+    python benchmarks/stability_matrix.py --profile nightly --write docs/stability.md
+
+The cells and their checks are those of the test (tests/stress/matrix.py); this script
+records, per cell, how many cases ran (how many were clear errors), the obscurance range
+seen, and the worst measured deviation of each kind: fast against the NumPy reference,
+against the case it rescales or re-encodes, false occlusion on planes. A cell whose check
+fails is reported as FAILED with the message (the test would fail too).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+
+from stress import matrix as M  # noqa: E402
+
+BEGIN = "<!-- stability_matrix: begin -->"
+END = "<!-- stability_matrix: end -->"
+
+
+def _fmt(x):
+    if x is None:
+        return "-"
+    return "0" if x == 0 else f"{x:.2g}"
+
+
+def table(prof, cells=None):
+    lines = [BEGIN, ""]
+    t_all = time.perf_counter()
+    rows = []
+    for name in cells or M.CELLS:
+        t0 = time.perf_counter()
+        try:
+            m = M.run_cell(name, prof)
+            status = ""
+        except AssertionError as exc:
+            m, status = None, f"FAILED: {exc}"
+        dt = time.perf_counter() - t0
+        if m is None:
+            rows.append(f"| {name} | {status} | | | | | {dt:.1f} |")
+            continue
+        rng = f"{m.ao_min:.3g} .. {m.ao_max:.3g}" if m.ao_max >= m.ao_min else "-"
+        rows.append(f"| {name} | {m.cases} ({m.errors}) | {rng} | {_fmt(m.fast_ref)} | "
+                    f"{_fmt(m.same)} | {_fmt(m.plane)} | {dt:.1f} |")
+        print(rows[-1], file=sys.stderr)
+    lines.append(f"Profile `{prof}`, measured by `python benchmarks/stability_matrix.py "
+                 f"--profile {prof}` in {time.perf_counter() - t_all:.0f} s (fast path "
+                 "and reference, 2 cores).")
+    lines += ["", "| cell | cases (clear errors) | A seen | fast vs reference | vs the "
+              "rescaled / re-encoded case | A on planes | seconds |",
+              "|---|---|---|---|---|---|---|"] + rows + ["", END]
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--profile", choices=M.PROFILES, default="ci")
+    ap.add_argument("--cells", help="comma-separated cell names (default: all)")
+    ap.add_argument("--write", metavar="MD", help="replace the table in this file")
+    args = ap.parse_args()
+    cells = args.cells.split(",") if args.cells else None
+    text = table(args.profile, cells)
+    if args.write:
+        with open(args.write, encoding="utf-8") as f:
+            doc = f.read()
+        pattern = re.escape(BEGIN) + ".*?" + re.escape(END)
+        if not re.search(pattern, doc, flags=re.S):
+            raise SystemExit(f"{args.write} has no {BEGIN} ... {END} section")
+        doc = re.sub(pattern, lambda _: text, doc, flags=re.S)
+        with open(args.write, "w", encoding="utf-8") as f:
+            f.write(doc)
+    else:
+        print(text)
+
+
+if __name__ == "__main__":
+    main()
