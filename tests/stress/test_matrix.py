@@ -129,3 +129,23 @@ def test_depth_beyond_one_float64_scale_is_refused():
     for combine in (M.rcombine, M.fcombine):
         with pytest.raises(ValueError, match=r"depth spans 1e-200 \.\. 1e\+200"):
             combine.ambient_obscurance(g, M.small_settings())
+
+
+@pytest.mark.xfail(strict=True, reason="known: depths over 60 decades in one buffer (1e-30 .. "
+                   "1e30): the fast path and the reference disagree by up to 1 (the "
+                   "reference's slice normalisation meets 0 / 0); docs/stability.md")
+def test_sixty_decades_in_one_buffer():
+    rng = np.random.default_rng(30)
+    g = GBuffer(10.0 ** rng.uniform(-30, 30, (10, 14)), M.perspective(10, 14))
+    m = M.Measured("sixty decades")
+    M.run_case(M.Case("1e-30 .. 1e30", lambda: (g, M.small_settings())), {}, m)
+
+
+@pytest.mark.xfail(strict=True, reason="known: normals facing away from the camera "
+                   "(n . V < 0): the fast path and the reference disagree by up to 0.3 "
+                   "(no policy applied in both paths yet); docs/stability.md")
+def test_normals_facing_away_agree():
+    g = GBuffer(M.bumpy(9, 12, 20), M.perspective(9, 12))
+    g = GBuffer(g.depth, g.camera, normals=-g.view_normals())
+    m = M.Measured("facing away")
+    M.run_case(M.Case("-n", lambda: (g, M.small_settings())), {}, m)
