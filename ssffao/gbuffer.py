@@ -175,6 +175,7 @@ class GBuffer:
                         raise ValueError(f"normals are zero-length at {int(zero.sum())} "
                                          f"non-sky pixels (first at row {r}, column {c})")
                     n = np.where(finite[..., None], n / length, 0.0)
+                n = _face_the_viewer(n, self.camera)
             else:
                 n = normals_from_depth(self.depth, self.camera)
             self._cache["normals"] = n
@@ -274,6 +275,24 @@ def gbuffer_from_dict(data) -> GBuffer:
 
 def _scalar(value, name):
     return V.real(value, f"'{name}'")
+
+
+def _face_the_viewer(n, camera: Camera) -> np.ndarray:
+    """Given normals facing away from the viewer (``n . V < 0``: a normal-mapped or
+    interpolated normal near a silhouette; no visible surface faces away) are bent into
+    view: ``n + max(0, -n . V) V``, renormalised (``n . V = 0``; ``-V`` becomes ``V``).
+    Both implementations read normals through here, so they agree on such pixels."""
+    h, w = n.shape[:2]
+    view = camera.view_dirs(*camera.pixel_grid(h, w))
+    nv = np.sum(n * view, axis=-1, keepdims=True)
+    away = nv[..., 0] < 0
+    if not away.any():
+        return n
+    bent = n + np.maximum(0.0, -nv) * view
+    length = np.linalg.norm(bent, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        bent = np.where(length > 1e-12, bent / length, view)
+    return np.where(away[..., None], bent, n)
 
 
 TIE_RTOL = 1e-9

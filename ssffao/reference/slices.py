@@ -161,8 +161,9 @@ def receiver_frame(camera: Camera, alpha: float, u, v, d, normal):
     The plane's 3-D basis is ``e_a = (T^, 0)`` and ``e_b = (q_x, q_y, -1) / kappa`` with
     ``(q_x, q_y) = r - rho T^`` (orthographic ``e_b = (0, 0, -1)``), so the normal's
     in-plane components are ``n_a = n . e_a``, ``n_b = n . e_b`` and ``c = n . V``,
-    ``s = n . t`` follow in the ``(a, b)`` frame. A normal facing away (``c <= 0``) is
-    used as it is (docs/ALGORITHM.md, the normal contract).
+    ``s = n . t`` follow in the ``(a, b)`` frame. Normals reach here facing the viewer
+    (``c >= 0``: ``GBuffer.view_normals`` bends those that face away; docs/ALGORITHM.md,
+    the normal contract).
 
     Returns ``P (…, 2), V (…, 2), t (…, 2), c = n.V, s = n.t``.
     """

@@ -141,10 +141,9 @@ def test_sixty_decades_in_one_buffer():
     M.run_case(M.Case("1e-30 .. 1e30", lambda: (g, M.small_settings())), {}, m)
 
 
-@pytest.mark.xfail(strict=True, reason="known: normals facing away from the camera "
-                   "(n . V < 0): the fast path and the reference disagree by up to 0.3 "
-                   "(no policy applied in both paths yet); docs/stability.md")
 def test_normals_facing_away_agree():
+    """Normals facing away are bent into view (gbuffer._face_the_viewer) before either
+    path reads them; without that the two differed by up to 0.3."""
     g = GBuffer(M.bumpy(9, 12, 20), M.perspective(9, 12))
     g = GBuffer(g.depth, g.camera, normals=-g.view_normals())
     m = M.Measured("facing away")
