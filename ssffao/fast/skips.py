@@ -1,6 +1,6 @@
 """The work skips of the fast path, each a proof that the skipped work cannot change the
-result (``Settings.skip_*``; the reference predicates are in
-:mod:`ssffao.reference.skips`, and the property suite checks skips on == skips off).
+result (``Settings.skip_*``). The reference has no skips (it does all the work); a port
+checks its skips as the property suite does, skips on == skips off to rounding.
 
 **Sky** (``skip_sky``): a sweep-line step whose sheet sample cannot touch a non-sky
 pixel is not sampled (:func:`sky_ranges`). Sky pixels are never receivers.

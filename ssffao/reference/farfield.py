@@ -16,8 +16,8 @@ raises the horizon if it is higher, and the interval between the old and the new
 adds ``integral F(D(theta)) (n . w) sin(theta) dtheta`` with ``D`` the distance along each
 ray to the segment ``S_{n-1} S_n`` clipped to the bin: it starts on the view ray through
 the bin's near edge (:func:`~ssffao.reference.schedule.footprint_edge`), and rays below that
-start hit the near-edge view ray. On seven scenes at 320x180, N = 16, the clipping took
-the mean e_A from 0.99% to 0.88% (Sibenik 1.81% -> 1.35%).
+start hit the near-edge view ray. The clipping lowers the error measurably (figures in
+docs/accuracy.md, "Design measurements").
 
 With ``B0 = 1``, one view, no sector averaging (``sector_scale = 0``), no LOD and no near
 field, the samples are the sheet's own samples on the receiver's line for axis-aligned

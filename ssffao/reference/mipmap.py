@@ -15,8 +15,9 @@ consecutive samples), so the comparison isolates the geometry proxy;
 ``falloff_distance="endpoint"`` gives the cruder estimator. Ours also clips the segment to
 the new sample's bin, which holds because a bin's value is a maximum (rays of the raised
 interval cleared the earlier bins); texel averages and point samples are not maxima, and
-the clipping measurably hurts both baselines (sponza, 320x180, N = 16: mipmap e_A
-4.32% -> 4.43%, sparse 1.78% -> 2.05%), so they keep the plain segment. Averaging depth flattens silhouettes, hence the method's systematic
+the clipping measurably hurts both baselines (docs/accuracy.md, "Design measurements"),
+so they keep the plain segment. Averaging depth flattens silhouettes, hence the method's
+systematic
 under-occlusion.
 """
 

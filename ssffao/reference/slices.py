@@ -61,9 +61,10 @@ each cell's centre direction is a node (no trigonometry; one node for pieces nar
 ``NARROW_INTERVAL`` = 0.05 rad): exact for constant ``F``. The integrand is smooth within
 a piece; where the distance model changes inside an interval (below a clipped start, see
 below) the interval is split there and the pieces are weighted by their angular widths.
-Four nodes are converged (mean e_A on seven scenes: 0.882% with 4 nodes, 0.882% with 8,
-0.900% with 2). The horizon is kept as the unit vector
-``(cos theta_h, sin theta_h)``; a sample raises it iff ``w . V > cot(theta_h) (w . t)``.
+Four nodes are converged (docs/accuracy.md, "Design measurements"). The horizon is kept
+as the unit vector ``(cos theta_h, sin theta_h)``; a sample raises it iff
+``(w . V) sin(theta_h) > cos(theta_h) (w . t)`` and ``w . t > 0`` (the test
+``w . V > cot(theta_h) (w . t)`` without its division: the horizon may lie along ``V``).
 A far-field proxy sample stands for a bin of the receiver's line whose value is a
 maximum: rays of the raised interval cleared every earlier bin, so ``Q`` is first moved
 along ``QS`` to ``Q'`` on the view ray through the bin's near edge, and rays passing below
