@@ -290,7 +290,9 @@ def test_sky_is_not_an_occluder(method):
     """A square of sky cut out of a flat floor occludes nothing: every floor pixel keeps
     the obscurance of the whole floor (0: nothing rises above a plane seen head-on). Were
     sky read as a surface nearer than the floor (a sentinel such as 0 or -1 taken for a
-    depth), the pixels around the hole would see a wall."""
+    depth), the pixels around the hole would see a wall. (Planted as sky ``q = 0.01`` in
+    the reference's dense march, four methods fail; ``q = +1`` does not, because the scene
+    is at unit scale by then and depth 1 lies behind the floor: a pit, not a wall.)"""
     floor = ortho_profile(lambda x: np.zeros_like(x), width=41, height=41)
     d = floor.depth.copy()
     d[14:27, 14:27] = np.inf
