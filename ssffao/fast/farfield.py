@@ -89,16 +89,17 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
                     nt = sum_a * ta + sum_b * tb - cnt * p_t
                     ga, gb = nt * va - nv * ta, nt * vb - nv * tb
                     p_g = pa * ga + pb * gb
-                    sa, sb = sum_a / cnt, sum_b / cnt
-                    wa, wb = sa - pa, sb - pb
+                    sample_a, sample_b = sum_a / cnt, sum_b / cnt
+                    wa, wb = sample_a - pa, sample_b - pb
                     if lazy:
                         qa, qb = q_a / q_n, q_b / q_n
                     # the view ray through the bin's first sample (half a step inside it)
                     ea = rho0 + (ahead + 0.5) * tlen
                     eb = kappa if persp else 1.0
-                    di, hc, hs, wd = raise_interval(fr, hc, hs, sa, sb, wa * va + wb * vb,
-                                                    wa * ta + wb * tb, kind, qa, qb, True, ea,
-                                                    eb, persp, mc.endpoint, fo, mc.levels)
+                    di, hc, hs, wd = raise_interval(fr, hc, hs, sample_a, sample_b,
+                                                    wa * va + wb * vb, wa * ta + wb * tb, kind,
+                                                    qa, qb, True, ea, eb, persp, mc.endpoint,
+                                                    fo, mc.levels)
                     d_int += di
                     raises += 1
                     wide += wd

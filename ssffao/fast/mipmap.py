@@ -118,19 +118,19 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
             if d < math.inf:
                 rho = rho0 + t * dirc.tlen
                 if persp:
-                    sa, sb = d * rho, d * kappa
+                    sample_a, sample_b = d * rho, d * kappa
                 else:
-                    sa, sb = rho, d
-                wa, wb = sa - pa, sb - pb
+                    sample_a, sample_b = rho, d
+                wa, wb = sample_a - pa, sample_b - pb
                 wv, wt = wa * va + wb * vb, wa * ta + wb * tb
                 if above_horizon(wv, wt, hc, hs):
-                    di, hc, hs, wd = raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb,
-                                                    False, 0.0, 0.0, persp, mc.endpoint, fo,
-                                                    mc.levels)
+                    di, hc, hs, wd = raise_interval(fr, hc, hs, sample_a, sample_b, wv, wt,
+                                                    kind, qa, qb, False, 0.0, 0.0, persp,
+                                                    mc.endpoint, fo, mc.levels)
                     d_int += di
                     raises += 1
                     wide += wd
-                qa, qb, kind = sa, sb, PREV_POINT
+                qa, qb, kind = sample_a, sample_b, PREV_POINT
             else:
                 kind = PREV_SKIRT
             if t >= t_reach:

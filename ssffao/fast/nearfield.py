@@ -132,10 +132,10 @@ def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit,
                                                 rho * ta + kappa * tb - qs * p_t, rho0, tlen,
                                                 kappa)
                 d = 1.0 / qs
-                sa, sb = d * rho, d * kappa
+                sample_a, sample_b = d * rho, d * kappa
             else:
-                sa, sb = rho, qs
-            wa, wb = sa - pa, sb - pb
+                sample_a, sample_b = rho, qs
+            wa, wb = sample_a - pa, sample_b - pb
             if lazy:
                 if persp:
                     dq = 1.0 / q_prev
@@ -144,8 +144,8 @@ def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit,
                     qa, qb = rho0 + t_prev * tlen, q_prev
             xa, xb = qa - pa, qb - pb
             di, hc, hs, wd = near_raise(fr, hc, hs, wa * va + wb * vb, wa * ta + wb * tb, kind,
-                                        xa * va + xb * vb, xa * ta + xb * tb, sa, sb, persp,
-                                        endpoint, fo, levels)
+                                        xa * va + xb * vb, xa * ta + xb * tb, sample_a,
+                                        sample_b, persp, endpoint, fo, levels)
             d_int += di
             raises += 1
             wide += wd

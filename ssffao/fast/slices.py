@@ -257,19 +257,19 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
     """:func:`raise_interval` for a dense (near-field) sample, which needs no clip: one
     piece ``[theta_S, theta_h]`` against the segment from the previous sample (``x``: it
     relative to ``P`` in the ``(V, t)`` frame) or, after a gap, against ``S``'s skirt.
-    Returns ``(dI, usc, uss, wide)``."""
+    Returns ``(dI, new_hc, new_hs, wide)``."""
     pa, pb, va, vb, ta, tb, c, s = fr
     ln = math.sqrt(wv * wv + wt * wt)
     il = 1.0 / ln
-    usc, uss = wv * il, wt * il
-    sin_d = hs * usc - hc * uss
-    cos_d = hc * usc + hs * uss
+    new_hc, new_hs = wv * il, wt * il
+    sin_d = hs * new_hc - hc * new_hs
+    cos_d = hc * new_hc + hs * new_hs
     delta = _angle(sin_d, cos_d)
-    measure = (c / 2 * (hs * hs - uss * uss) + s / 2 * delta
-               - s / 2 * (hs * hc - uss * usc))
+    measure = (c / 2 * (hs * hs - new_hs * new_hs) + s / 2 * delta
+               - s / 2 * (hs * hc - new_hs * new_hc))
     if endpoint or kind == PREV_NONE:
-        return (measure * falloff_value(fo, ln), usc,
-                uss, False)
+        return (measure * falloff_value(fo, ln), new_hc,
+                new_hs, False)
     inv_r = 1.0 / fo.radius
     segment = kind == PREV_POINT
     if segment:
@@ -286,7 +286,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
         oc, os_ = wv + ln * hc, wt + ln * hs
         if not ((c * oc + s * os_) * os_ > 0.0):
             return (measure * falloff_value(fo, ln),
-                    usc, uss, False)
+                    new_hc, new_hs, False)
         nn = (oc * oc + os_ * os_) * (il * il)
         cr = (oc * es - os_ * ec) * il
         lam = (xc * os_ - xs * oc) * il
@@ -303,13 +303,13 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
             if cr != 0.0 and (lam == 0.0 or (lam > 0.0) == (cr > 0.0)) and (
                     d_num == 0.0 or (d_num > 0.0) == (cr > 0.0)):
                 f = _falloff_at(fo, inv_r, d_num, cr, nn)
-        return measure * f, usc, uss, False
-    num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, delta, xc, xs, ec, es,
+        return measure * f, new_hc, new_hs, False
+    num, den, k1, nn = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc, xs, ec, es,
                               segment,
                               ln, fo, inv_r, levels)
     if den > 0.0:
-        return measure * (num / den), usc, uss, k1 > 1
-    return (measure * falloff_value(fo, ln), usc, uss,
+        return measure * (num / den), new_hc, new_hs, k1 > 1
+    return (measure * falloff_value(fo, ln), new_hc, new_hs,
             k1 > 1)
 
 
@@ -323,21 +323,21 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
     near-edge view ray is ``(ea, eb)`` (perspective: a direction; orthographic: ``ea`` is
     its ``a``). See :func:`ssffao.reference.slices.raise_interval` for the model.
 
-    Returns ``(dI, usc, uss, wide)``: the integral's increment, the new horizon, and
+    Returns ``(dI, new_hc, new_hs, wide)``: the integral's increment, the new horizon, and
     whether the quadrature used more than one node.
     """
     pa, pb, va, vb, ta, tb, c, s = fr
     ln = math.sqrt(wv * wv + wt * wt)
     il = 1.0 / ln
-    usc, uss = wv * il, wt * il
-    sin_d = hs * usc - hc * uss
-    cos_d = hc * usc + hs * uss
+    new_hc, new_hs = wv * il, wt * il
+    sin_d = hs * new_hc - hc * new_hs
+    cos_d = hc * new_hc + hs * new_hs
     delta = _angle(sin_d, cos_d)
-    measure = (c / 2 * (hs * hs - uss * uss) + s / 2 * delta
-               - s / 2 * (hs * hc - uss * usc))
+    measure = (c / 2 * (hs * hs - new_hs * new_hs) + s / 2 * delta
+               - s / 2 * (hs * hc - new_hs * new_hc))
     if endpoint or kind == PREV_NONE:
-        return (measure * falloff_value(fo, ln), usc,
-                uss, False)
+        return (measure * falloff_value(fo, ln), new_hc,
+                new_hs, False)
     inv_r = 1.0 / fo.radius
     if kind == PREV_SKIRT:
         # after a gap: rays hit S's skirt, the view ray behind S
@@ -345,7 +345,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             da, db = sa, sb                        # a direction: its length cancels
         else:
             da, db = 0.0, 1.0
-        num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, delta, wv, wt,
+        num, den, k1, nn = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, wv, wt,
                                   da * va + db * vb, da * ta + db * tb, False, 0.0, fo, inv_r,
                                   levels)
         wide = k1 > 1
@@ -366,20 +366,20 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
         xa, xb = q0a - pa, q0b - pb
         xc, xs = xa * va + xb * vb, xa * ta + xb * tb
         if clip and (xc != 0.0 or xs != 0.0):
-            if usc * xs - uss * xc <= 0.0:          # theta_Q' <= theta_S: all wall
-                m_c, m_s = usc, uss
+            if new_hc * xs - new_hs * xc <= 0.0:          # theta_Q' <= theta_S: all wall
+                m_c, m_s = new_hc, new_hs
                 split = True
             elif xc * hs - xs * hc > 0.0:           # theta_Q' < theta_h: split there
                 lq = 1.0 / math.sqrt(xc * xc + xs * xs)
                 m_c, m_s = xc * lq, xs * lq
                 split = True
         if not split:
-            num, den, k1, nn = _piece(c, s, usc, uss, hc, hs, sin_d, cos_d, delta, xc, xs, wv - xc,
-                                      wt - xs, True, ln, fo, inv_r, levels)
+            num, den, k1, nn = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc, xs,
+                                      wv - xc, wt - xs, True, ln, fo, inv_r, levels)
             wide = k1 > 1
         else:
             e2c, e2s = wall_a * va + wall_b * vb, wall_a * ta + wall_b * tb
-            sin1, cos1 = usc * m_s - uss * m_c, usc * m_c + uss * m_s
+            sin1, cos1 = new_hc * m_s - new_hs * m_c, new_hc * m_c + new_hs * m_s
             sin2, cos2 = m_c * hs - m_s * hc, m_c * hc + m_s * hs
             # the two pieces' sums (per node weights g, scaled by nn for a single node)
             n1 = d1 = n2 = d2 = 0.0
@@ -389,7 +389,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             for piece in range(2):
                 # one call site: the quadrature is inlined once
                 if piece == 0:
-                    u0c, u0s, u1c, u1s, sp, cp, wp = usc, uss, m_c, m_s, sin1, cos1, w1
+                    u0c, u0s, u1c, u1s, sp, cp, wp = new_hc, new_hs, m_c, m_s, sin1, cos1, w1
                     xc_, xs_, ec_, es_, seg = xc, xs, wv - xc, wt - xs, True
                 else:
                     u0c, u0s, u1c, u1s, sp, cp, wp = m_c, m_s, hc, hs, sin2, cos2, delta - w1
@@ -409,8 +409,8 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             else:
                 num, den = n1 + n2, d1 + d2
     if den > 0.0:
-        return measure * (num / den), usc, uss, wide
-    return measure * falloff_value(fo, ln), usc, uss, wide
+        return measure * (num / den), new_hc, new_hs, wide
+    return measure * falloff_value(fo, ln), new_hc, new_hs, wide
 
 
 @numba.njit(**PARALLEL)
