@@ -728,6 +728,43 @@ def ao(gbuffer, out, camera, depth_channel, background, normals_path, normals_ch
     o.result(line, payload)
 
 
+@main.group()
+def vectors():
+    """Golden vectors of every stage, for checking a port (docs/ALGORITHM.md)."""
+
+
+@vectors.command("export")
+@click.argument("folder", type=click.Path(file_okay=False))
+@click.option("--case", "cases", multiple=True, help="Only this case (repeat).")
+def vectors_export(folder, cases):
+    """Regenerate the golden vectors from the NumPy reference into FOLDER
+    (<case>.npz per case and manifest.json)."""
+    from .porting import golden
+    out = golden.write(folder, cases=list(cases) or None)
+    click.echo(f"wrote {', '.join(cases or golden.CASES)} to {out}")
+
+
+@vectors.command("check")
+@click.argument("folder", type=click.Path(exists=True, file_okay=False))
+@click.argument("port_dir", type=click.Path(exists=True, file_okay=False))
+@click.option("--case", "cases", multiple=True, help="Only this case (repeat).")
+def vectors_check(folder, port_dir, cases):
+    """Compare a port's outputs PORT_DIR/<case>.npz with the golden vectors in FOLDER
+    (as written by `ssffao vectors export`), stage by stage; exit 1 naming the first
+    stage, case, array and index that differ."""
+    from .porting import golden
+    if not (Path(folder) / "manifest.json").is_file():
+        raise click.ClickException(f"{folder} has no manifest.json: write the golden "
+                                   "vectors with `ssffao vectors export FOLDER`")
+    problems = golden.check_port(port_dir, data_dir=folder, cases=list(cases) or None)
+    if problems:
+        click.echo(f"FAIL: {len(problems)} problem(s), the first failing stage first:", err=True)
+        for msg in problems:
+            click.echo("  " + msg, err=True)
+        sys.exit(1)
+    click.echo("OK: every provided array agrees with the golden vectors")
+
+
 def _register_optional_commands():
     """Commands that live in their own modules: a missing third-party dependency of one
     only disables that command; an error of the package itself is raised."""

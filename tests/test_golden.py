@@ -131,3 +131,28 @@ def test_write_is_deterministic(tmp_path):
     new = G.load("pit", tmp_path)
     assert G.check_arrays("pit", new) == []
     assert G.load_manifest(tmp_path)["cases"]["pit"] == G.load_manifest()["cases"]["pit"]
+
+
+def test_the_vectors_cli_exports_and_checks(tmp_path):
+    """`ssffao vectors export` writes a set that `ssffao vectors check` accepts, and a
+    port whose AO is zeroed fails with the case and array named."""
+    from click.testing import CliRunner
+    from ssffao.cli import main
+    runner = CliRunner()
+    gold = tmp_path / "gold"
+    r = runner.invoke(main, ["vectors", "export", str(gold), "--case", "plane"])
+    assert r.exit_code == 0, r.output
+    assert (gold / "manifest.json").is_file() and (gold / "plane.npz").is_file()
+    r = runner.invoke(main, ["vectors", "check", str(gold), str(gold), "--case", "plane"])
+    assert r.exit_code == 0, r.output
+    port = tmp_path / "port"
+    port.mkdir()
+    with np.load(gold / "plane.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays["ao"] = np.zeros_like(arrays["ao"])
+    np.savez(port / "plane.npz", **arrays)
+    r = runner.invoke(main, ["vectors", "check", str(gold), str(port), "--case", "plane"])
+    assert r.exit_code == 1
+    assert "case 'plane', stage '6 combination', array 'ao'" in r.output
+    r = runner.invoke(main, ["vectors", "check", str(port), str(port)])
+    assert r.exit_code != 0 and "no manifest.json" in r.output
