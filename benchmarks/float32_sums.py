@@ -32,7 +32,6 @@ the AO rests on far samples).
 from __future__ import annotations
 
 import argparse
-import re
 import time
 
 import numpy as np
@@ -42,6 +41,8 @@ from ssffao.gbuffer import GBuffer
 from ssffao.reference import combine as rcombine
 from ssffao.reference import proxy as rproxy
 from ssffao.settings import Settings
+
+from _docs import replace_section  # benchmarks/, the script's folder
 
 H, W = 2048, 64
 FX = 1800.0
@@ -190,14 +191,7 @@ def main():
     args = ap.parse_args()
     text = section(args.quick)
     if args.write:
-        with open(args.write, encoding="utf-8") as f:
-            doc = f.read()
-        pattern = re.escape(BEGIN) + ".*?" + re.escape(END)
-        if not re.search(pattern, doc, flags=re.S):
-            raise SystemExit(f"{args.write} has no {BEGIN} ... {END} section")
-        doc = re.sub(pattern, lambda _: text, doc, flags=re.S)
-        with open(args.write, "w", encoding="utf-8") as f:
-            f.write(doc)
+        replace_section(args.write, BEGIN, END, text)
     else:
         print(text)
 

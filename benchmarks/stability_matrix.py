@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
 
 from stress import matrix as M  # noqa: E402
+from _docs import replace_section  # noqa: E402  (benchmarks/, the script's folder)
 
 BEGIN = "<!-- stability_matrix: begin -->"
 END = "<!-- stability_matrix: end -->"
@@ -69,14 +69,7 @@ def main():
     cells = args.cells.split(",") if args.cells else None
     text = table(args.profile, cells)
     if args.write:
-        with open(args.write, encoding="utf-8") as f:
-            doc = f.read()
-        pattern = re.escape(BEGIN) + ".*?" + re.escape(END)
-        if not re.search(pattern, doc, flags=re.S):
-            raise SystemExit(f"{args.write} has no {BEGIN} ... {END} section")
-        doc = re.sub(pattern, lambda _: text, doc, flags=re.S)
-        with open(args.write, "w", encoding="utf-8") as f:
-            f.write(doc)
+        replace_section(args.write, BEGIN, END, text)
     else:
         print(text)
 
