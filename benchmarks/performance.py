@@ -117,33 +117,28 @@ peak = hwm()
 print(json.dumps(dict(size=[w, h], import_mb=base, loaded_mb=loaded, peak_mb=peak, first_call_s=dt)))
 """.replace("HWM", _HWM)
 
-_CEILING = None
+@numba.njit(parallel=True)
+def _spin(n):
+    out = np.empty(64)
+    for i in numba.prange(64):
+        x = 0.0
+        for k in range(n):
+            x = math.sqrt(x + k)
+        out[i] = x
+    return out
 
 
 def _thread_ceiling():
     """1 -> all threads speed-up of a trivially parallel kernel (no shared data, no
     memory traffic): the most this machine's cores give any kernel."""
-    global _CEILING
-    if _CEILING is None:
-        @numba.njit(parallel=True, cache=False)
-        def spin(n):
-            out = np.empty(64)
-            for i in numba.prange(64):
-                x = 0.0
-                for k in range(n):
-                    x = math.sqrt(x + k)
-                out[i] = x
-            return out
-        _CEILING = spin
-    spin = _CEILING
-    spin(10)
+    _spin(10)
     n_all = numba.get_num_threads()
     res = {}
     for n in (1, n_all):
         numba.set_num_threads(n)
         ts = []
         for _ in range(3):
-            t = time.perf_counter(); spin(3_000_000); ts.append(time.perf_counter() - t)
+            t = time.perf_counter(); _spin(3_000_000); ts.append(time.perf_counter() - t)
         res[n] = min(ts)
     numba.set_num_threads(n_all)
     return res[1] / res[n_all]
