@@ -62,6 +62,27 @@ def _end_point(mp, mm, sb, cb):
     return (mp - mm) / (2 * sb), -(mp + mm) / (2 * cb)
 
 
+@numba.njit(**INLINE)
+def lod_step(points, valid, support, i, fo_, fn, co, cn, shift, views):
+    """Line ``i``'s coarser level: bin ``co + k`` is the highest (one view) or the union of
+    the supports (two views) of fine bins ``fo_ + 2k - shift`` and ``fo_ + 2k + 1 - shift``
+    (``shift = k0_fine - 2 k0_coarse``, 0 or 1) that exist and hold data. The coarse bins
+    must start empty (invalid, support ``-inf``); two views' end points are formed after."""
+    for k in range(cn):
+        for c in range(2):
+            f = 2 * k + c - shift
+            if f < 0 or f >= fn or not valid[i, fo_ + f]:
+                continue
+            if views == 1:
+                if (not valid[i, co + k]) or points[i, fo_ + f, 1] < points[i, co + k, 1]:
+                    points[i, co + k, 0] = points[i, fo_ + f, 0]
+                    points[i, co + k, 1] = points[i, fo_ + f, 1]
+            else:
+                support[i, co + k, 0] = max(support[i, co + k, 0], support[i, fo_ + f, 0])
+                support[i, co + k, 1] = max(support[i, co + k, 1], support[i, fo_ + f, 1])
+            valid[i, co + k] = True
+
+
 @numba.njit(**PARALLEL)
 def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, lev_off,
                  lev_nb, lev_k0, points, valid, support):
@@ -114,22 +135,8 @@ def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, 
                     rem = 0
                     kb += 1
         for lv in range(1, n_lev):
-            fo_, fn = lev_off[lv - 1], lev_nb[lv - 1]
-            co, cn = lev_off[lv], lev_nb[lv]
-            shift = lev_k0[lv - 1] - 2 * lev_k0[lv]     # 0 or 1
-            for k in range(cn):
-                for c in range(2):
-                    f = 2 * k + c - shift
-                    if f < 0 or f >= fn or not valid[i, fo_ + f]:
-                        continue
-                    if views == 1:
-                        if (not valid[i, co + k]) or points[i, fo_ + f, 1] < points[i, co + k, 1]:
-                            points[i, co + k, 0] = points[i, fo_ + f, 0]
-                            points[i, co + k, 1] = points[i, fo_ + f, 1]
-                    else:
-                        support[i, co + k, 0] = max(support[i, co + k, 0], support[i, fo_ + f, 0])
-                        support[i, co + k, 1] = max(support[i, co + k, 1], support[i, fo_ + f, 1])
-                    valid[i, co + k] = True
+            lod_step(points, valid, support, i, lev_off[lv - 1], lev_nb[lv - 1], lev_off[lv],
+                     lev_nb[lv], lev_k0[lv - 1] - 2 * lev_k0[lv], views)
         if views == 2:
             for kb in range(points.shape[1]):
                 if valid[i, kb]:

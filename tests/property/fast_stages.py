@@ -14,7 +14,7 @@ from ssffao.fast.config import JIT, PARALLEL
 from ssffao.fast.constants import camera_constants
 from ssffao.fast.memory import address
 from ssffao.fast.proxy import (_build, _end_point, _running_sums, build_proxy, line_ray,
-                               running_sums, sector_sums)
+                               lod_step, running_sums, sector_sums)
 from ssffao.fast.sheet import sample_sheet, sheet_constants, sheet_param
 from ssffao.fast.slices import t_axis_jit
 from ssffao.gbuffer import GBuffer
@@ -74,49 +74,36 @@ def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> Proxy
     nl = fine.points.shape[0]
     k0 = fine.k0 // 2
     nb = (fine.k0 + fine.n_bins - 1) // 2 - k0 + 1
-    points = np.empty((nl, nb, 2))
-    valid = np.empty((nl, nb), bool)
-    support = np.empty((nl, nb, 2))
-    fine_support = fine.support if fine.support is not None else np.zeros((nl, fine.n_bins, 2))
-    _lod(fine.points, fine.valid, fine_support, views, math.radians(tilt_deg),
-         fine.k0 - 2 * k0, points, valid, support)
-    return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid,
-                      support if views == 2 else None)
+    nf = fine.n_bins
+    # the two-level layout of the line kernel: fine bins, then the (empty) coarse ones
+    points = np.zeros((nl, nf + nb, 2))
+    valid = np.zeros((nl, nf + nb), bool)
+    support = np.full((nl, nf + nb, 2), -np.inf)
+    points[:, :nf] = fine.points
+    valid[:, :nf] = fine.valid
+    if fine.support is not None:
+        support[:, :nf] = fine.support
+    _lod(points, valid, support, nf, nb, fine.k0 - 2 * k0, views, math.radians(tilt_deg))
+    return ProxyLevel(fine.level + 1, fine.size * 2, k0,
+                      np.ascontiguousarray(points[:, nf:]), np.ascontiguousarray(valid[:, nf:]),
+                      np.ascontiguousarray(support[:, nf:]) if views == 2 else None)
 
 
 @numba.njit(**JIT)
-def _lod(fp, fv, fs, views, tilt, shift, points, valid, support):
-    """The next coarser level alone (as :func:`_build_lines` forms it per line)."""
-    nl, nb = valid.shape
-    nf = fv.shape[1]
+def _lod(points, valid, support, nf, nc, shift, views, tilt):
+    """The coarser level ``nf .. nf + nc - 1`` from the fine one ``0 .. nf - 1`` of the
+    same arrays, by the line kernel's own step (:func:`ssffao.fast.proxy.lod_step`)."""
     sb, cb = math.sin(tilt), math.cos(tilt)
-    for i in range(nl):
-        for c_ in range(nb):
-            k = c_
-            valid[i, c_] = False
-            points[i, c_, 0] = 0.0
-            points[i, c_, 1] = 0.0
-            support[i, c_, 0] = -math.inf
-            support[i, c_, 1] = -math.inf
-            for c in range(2):
-                f = 2 * k + c - shift
-                if f < 0 or f >= nf or not fv[i, f]:
-                    continue
-                if views == 1:
-                    if (not valid[i, c_]) or fp[i, f, 1] < points[i, c_, 1]:
-                        points[i, c_, 0] = fp[i, f, 0]
-                        points[i, c_, 1] = fp[i, f, 1]
+    for i in range(points.shape[0]):
+        lod_step(points, valid, support, i, 0, nf, nf, nc, shift, views)
+        if views == 2:
+            for kb in range(nf, nf + nc):
+                if valid[i, kb]:
+                    points[i, kb, 0], points[i, kb, 1] = _end_point(support[i, kb, 0],
+                                                                    support[i, kb, 1], sb, cb)
                 else:
-                    support[i, c_, 0] = max(support[i, c_, 0], fs[i, f, 0])
-                    support[i, c_, 1] = max(support[i, c_, 1], fs[i, f, 1])
-                valid[i, c_] = True
-            if views == 2:
-                if valid[i, c_]:
-                    points[i, c_, 0], points[i, c_, 1] = _end_point(support[i, c_, 0],
-                                                                    support[i, c_, 1], sb, cb)
-                else:
-                    support[i, c_, 0] = 0.0
-                    support[i, c_, 1] = 0.0
+                    support[i, kb, 0] = 0.0
+                    support[i, kb, 1] = 0.0
 
 
 @numba.njit(**JIT)
