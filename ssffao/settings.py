@@ -63,7 +63,9 @@ class Settings:
         functions need a number.
     quadrature : int
         Nodes (a power of 2) of the composite midpoint rule per piece of a raised horizon
-        interval, for the falloff integral.
+        interval, for the falloff integral. The rational falloff does not use it: its
+        pieces are integrated in closed form (narrow ones, below 0.05 rad, by one node
+        for every falloff).
     falloff_distance : {"segment", "endpoint"}
         Distance at which a raised horizon interval evaluates the falloff: exact
         distance along each ray to the segment between the previous and the new sample,

@@ -32,7 +32,15 @@ def _bumpy(cam_kind):
 def test_the_step_profile_has_its_known_answer(impl, profile):
     ao = T.reference_ao() if impl == "reference" else T.fast_ao()
     err = T.check_step_profile(ao, **profile)
-    assert err <= T.STEP_PROFILE_ERROR / profile.get("quadrature", 8) ** 2
+    assert err <= T.step_profile_tolerance(T.step_profile(**profile)[1])
+
+
+def test_the_step_profile_tolerance_follows_the_integrator():
+    # the rational falloff's wide pieces are exact: its bound does not depend on the nodes
+    assert T.step_profile_tolerance(T.step_profile(quadrature=2)[1]) == \
+        T.STEP_PROFILE_RATIONAL_ERROR < 1e-5
+    assert T.step_profile_tolerance(T.step_profile(falloff="exponential",
+                                                   quadrature=2)[1]) == 0.06 / 4
 
 
 def test_the_step_profile_answer_is_not_trivial():

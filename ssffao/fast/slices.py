@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from ..falloff import RATIONAL, TABLE, falloff_named, table_position
-from ..reference.slices import (CLIP_EPS, NARROW_SIN, PREV_NONE, PREV_POINT,  # noqa: F401
+from ..reference.slices import (CLIP_EPS, K2_NEGLIGIBLE, NARROW_SIN, PREV_NONE, PREV_POINT,  # noqa: F401
                                 PREV_SKIRT, directions, orientation_of, t_axis)
 from .config import INLINE, JIT, PARALLEL
 from .memory import load_f64
@@ -127,6 +127,34 @@ def _atan_pos(x):
 
 
 @numba.njit(**INLINE)
+def _atan2(y, x):
+    """``atan2(y, x)`` from :func:`_atan_pos` (within a few ulp of the C library's, about
+    two thirds of its time)."""
+    ax, ay = abs(x), abs(y)
+    if ax >= ay:
+        if ax == 0.0:
+            return 0.0
+        a = _atan_pos(ay / ax)
+    else:
+        a = math.pi / 2 - _atan_pos(ax / ay)
+    if x < 0.0:
+        a = math.pi - a
+    return -a if y < 0.0 else a
+
+
+@numba.njit(**INLINE)
+def _log1p(y):
+    """``log(1 + y)`` for ``y > -1`` from one ``log``: ``log(u) y / (u - 1)`` with
+    ``u = 1 + y`` rounded corrects the rounding of ``u`` (D. Goldberg, "What every computer
+    scientist should know about floating-point arithmetic", 1991, theorem 4), at less
+    than half the time of the C library's ``log1p``."""
+    u = 1.0 + y
+    if u == 1.0:
+        return y
+    return math.log(u) * (y / (u - 1.0))
+
+
+@numba.njit(**INLINE)
 def _angle(sin_p, cos_p):
     """The angle of ``(cos_p, sin_p)`` in ``[0, pi]`` (``sin_p >= 0``): by the arcsine
     series below ``NARROW_INTERVAL``, else an atan (faster than the C library's
@@ -190,6 +218,63 @@ def _sincos_small(x):
 
 
 @numba.njit(**INLINE)
+def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
+    """The exact integral of ``g F(D)`` over the directions ``u_a .. u_b`` (``w`` apart)
+    for the rational falloff, the occluder on the line ``x + mu e`` (every ray of the piece
+    meets it): :func:`ssffao.reference.slices.line_integral_rational`, in scalars."""
+    n2 = ec * ec + es * es
+    ie2 = 1.0 / n2
+    hk = (xc * es - xs * ec) * inv_r
+    k2 = hk * hk * ie2
+    if k2 > K2_NEGLIGIBLE:
+        return 0.0
+    ca = uac * ec + uas * es               # cos psi, sin psi at both ends, times |e|
+    sa = ec * uas - es * uac
+    cb = ubc * ec + ubs * es
+    sb = ec * ubs - es * ubc
+    sw = uac * ubs - uas * ubc             # sin(w)
+    if k2 <= 1.0:
+        ir = math.sqrt(k2 / (1.0 + k2))
+        j = w - ir * _atan2(ir * sw * n2, ir * ir * (ca * cb) + sa * sb)
+    else:
+        r = math.sqrt(1.0 + 1.0 / k2)
+        eps = (1.0 / k2) / (r + 1.0)
+        xa, xb = ca * ca + r * (sa * sa), cb * cb + r * (sb * sb)
+        pa, pb = sa * ca, sb * cb
+        j = (eps * w - _atan2(eps * (pb * xa - pa * xb), xa * xb + eps * eps * (pa * pb))) / r
+    int_s = (w - (ca * cb - sa * sb) * ie2 * sw) / 2
+    d_s = sw * ((sa * cb + ca * sb) * ie2)
+    i_cos = (1.0 + 2.0 * k2) * j - 2.0 * int_s
+    if k2 > 0.0:
+        i_sin = d_s - k2 * _log1p(d_s / (sa * sa * ie2 + k2))
+    else:
+        i_sin = d_s
+    cos2p = (ec * ec - es * es) * ie2
+    sin2p = 2.0 * ec * es * ie2
+    a1 = (c * sin2p - s * cos2p) / 2
+    b1 = (c * cos2p + s * sin2p) / 2
+    return s / 2 * j + a1 * i_cos + b1 * i_sin
+
+
+@numba.njit(**INLINE)
+def _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment, inv_r):
+    """``(integral of g F, integral of g)`` over a wide piece for the rational falloff
+    (:func:`ssffao.reference.slices._exact_on_line`): a segment that every ray of the piece
+    meets, or a half-line that the rays reach up to its direction."""
+    measure = (c / 2 * (ubs * ubs - uas * uas) + s / 2 * w - s / 2 * (ubs * ubc - uas * uac))
+    if segment:
+        return _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r), measure
+    if not (uac * es - uas * ec > 0.0):
+        return 0.0, measure
+    if ec * ubs - es * ubc > 0.0:
+        # the rays beyond the half-line's direction reach nothing
+        ln = math.sqrt(ec * ec + es * es)
+        ubc, ubs = ec / ln, es / ln
+        w = _angle(uac * ubs - uas * ubc, uac * ubc + uas * ubs)
+    return _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r), measure
+
+
+@numba.njit(**INLINE)
 def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, len1, fo,
            inv_r, levels):
     """Composite midpoint rule for ``F(D) g`` over the directions from ``u_a`` to ``u_b``
@@ -205,13 +290,21 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
     narrower than ``NARROW_INTERVAL``); node ``i`` is ``u_a`` rotated by ``(i + 1/2) w / n``
     (the rotation by half a cell from the series of :func:`_sincos_small`, the next ones
     by a cell each). A single node is the bisector ``m = u_a + u_b`` left unnormalised:
-    ``D`` and ``F`` scale with ``|m|^2 = nn``, ``g`` by ``nn``. Returns
-    ``(sum_i g_i F_i, sum_i g_i, n, nn)``."""
+    ``D`` and ``F`` scale with ``|m|^2 = nn``, ``g`` by ``nn``. A wide piece under the
+    rational falloff is integrated exactly instead (:func:`_exact_piece`).
+
+    Returns ``(num, den, scale, wide)``: ``num = sum_i g_i F_i``, ``den = sum_i g_i`` and
+    the factor ``scale = w / (n nn)`` that turns them into integrals (an exact piece:
+    the integrals themselves, ``scale = 1``); ``wide``: more than one node, or exact."""
     if not (sin_p > 0.0):
-        return 0.0, 0.0, 1, 1.0
-    d_num = xc * es - xs * ec              # x cross e
+        return 0.0, 0.0, 1.0, False
     if cos_p > 0.0 and sin_p < NARROW_SIN:
         levels = 0
+    elif fo.code == RATIONAL:
+        num, den = _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment,
+                                inv_r)
+        return num, den, 1.0, True
+    d_num = xc * es - xs * ec              # x cross e
     if levels == 0:
         oc, os_ = uac + ubc, uas + ubs
         nn = oc * oc + os_ * os_
@@ -249,7 +342,7 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
             num += g * f
             den += g
         oc, os_ = oc * rc - os_ * rs, os_ * rc + oc * rs
-    return num, den, n_nodes, nn
+    return num, den, w / (n_nodes * nn), n_nodes > 1
 
 
 @numba.njit(**INLINE)
@@ -304,13 +397,11 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
                     d_num == 0.0 or (d_num > 0.0) == (cr > 0.0)):
                 f = _falloff_at(fo, inv_r, d_num, cr, nn)
         return measure * f, new_hc, new_hs, False
-    num, den, k1, nn = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc, xs, ec, es,
-                              segment,
-                              ln, fo, inv_r, levels)
+    num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc, xs, ec,
+                               es, segment, ln, fo, inv_r, levels)
     if den > 0.0:
-        return measure * (num / den), new_hc, new_hs, k1 > 1
-    return (measure * falloff_value(fo, ln), new_hc, new_hs,
-            k1 > 1)
+        return measure * (num / den), new_hc, new_hs, wide
+    return measure * falloff_value(fo, ln), new_hc, new_hs, wide
 
 
 @numba.njit(**JIT)
@@ -345,10 +436,9 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             da, db = sa, sb                        # a direction: its length cancels
         else:
             da, db = 0.0, 1.0
-        num, den, k1, nn = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, wv, wt,
-                                  da * va + db * vb, da * ta + db * tb, False, 0.0, fo, inv_r,
-                                  levels)
-        wide = k1 > 1
+        num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, wv, wt,
+                                   da * va + db * vb, da * ta + db * tb, False, 0.0, fo, inv_r,
+                                   levels)
     else:
         q0a, q0b = qa, qb
         split = False                             # a wall piece below the segment piece
@@ -374,9 +464,8 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                 m_c, m_s = xc * lq, xs * lq
                 split = True
         if not split:
-            num, den, k1, nn = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc, xs,
-                                      wv - xc, wt - xs, True, ln, fo, inv_r, levels)
-            wide = k1 > 1
+            num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc,
+                                       xs, wv - xc, wt - xs, True, ln, fo, inv_r, levels)
         else:
             e2c, e2s = wall_a * va + wall_b * vb, wall_a * ta + wall_b * tb
             sin1, cos1 = new_hc * m_s - new_hs * m_c, new_hc * m_c + new_hs * m_s
@@ -394,15 +483,13 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                 else:
                     u0c, u0s, u1c, u1s, sp, cp, wp = m_c, m_s, hc, hs, sin2, cos2, delta - w1
                     xc_, xs_, ec_, es_, seg = xc, xs, e2c, e2s, False
-                nk, dk, kk, nnk = _piece(c, s, u0c, u0s, u1c, u1s, sp, cp, wp, xc_, xs_, ec_,
-                                         es_, seg, ln, fo, inv_r, levels)
-                wide = wide or kk > 1
+                nk, dk, fk, wk = _piece(c, s, u0c, u0s, u1c, u1s, sp, cp, wp, xc_, xs_, ec_,
+                                        es_, seg, ln, fo, inv_r, levels)
+                wide = wide or wk
                 if piece == 0:
-                    n1, d1 = nk, dk
-                    f1 = wp / (kk * nnk)
+                    n1, d1, f1 = nk, dk, fk
                 else:
-                    n2, d2 = nk, dk
-                    f2 = wp / (kk * nnk)
+                    n2, d2, f2 = nk, dk, fk
             if d1 > 0.0 and d2 > 0.0:
                 # both pieces count: each weighted by its angular width per node
                 num, den = n1 * f1 + n2 * f2, d1 * f1 + d2 * f2

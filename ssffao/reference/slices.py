@@ -51,17 +51,22 @@ Marching outward, a sample ``S`` with angle ``theta_S`` below the current horizo
 height field between the previous sample ``Q`` and ``S``; ``D(theta)`` is the exact distance
 along ``w(theta)`` to the segment ``QS`` (docs/ALGORITHM.md, the falloff distance). With no previous
 sample ``D = |S - P|``; after a gap (sky, no data) the previous surface is ``S``'s skirt,
-the view ray behind ``S``. The interval adds
+the view ray behind ``S``. The interval adds ``integral g F(D(theta)) dtheta``,
+``g = (n . w) sin(theta)``, over ``[theta_S, theta_h]``:
 
-    (G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) / sum_i w_i g_i
+* for the rational falloff, in closed form (:func:`line_integral_rational`: one ``atan2``
+  and one ``log1p`` per piece; docs/ALGORITHM.md derives it);
+* for any other falloff, as ``(G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) /
+  sum_i w_i g_i`` with the composite midpoint rule in the angle: the interval is cut into
+  ``quadrature`` (a power of 2, default 4) equal cells by repeated bisection of the two
+  unit directions, and each cell's centre direction is a node (no trigonometry): exact
+  for constant ``F``;
+* for a piece narrower than ``NARROW_INTERVAL`` = 0.05 rad, by one node (its bisector),
+  whatever the falloff.
 
-with the composite midpoint rule in the angle: the interval is cut into ``quadrature``
-(a power of 2, default 4) equal cells by repeated bisection of the two unit directions, and
-each cell's centre direction is a node (no trigonometry; one node for pieces narrower than
-``NARROW_INTERVAL`` = 0.05 rad): exact for constant ``F``. The integrand is smooth within
-a piece; where the distance model changes inside an interval (below a clipped start, see
-below) the interval is split there and the pieces are weighted by their angular widths.
-Four nodes are converged (docs/accuracy.md, "Design measurements"). The horizon is kept
+The integrand is smooth within a piece; where the distance model changes inside an
+interval (below a clipped start, see below) the interval is split there into two pieces,
+each integrated as above and weighted by its angular width. The horizon is kept
 as the unit vector ``(cos theta_h, sin theta_h)``; a sample raises it iff
 ``(w . V) sin(theta_h) > cos(theta_h) (w . t)`` and ``w . t > 0`` (the test
 ``w . V > cot(theta_h) (w . t)`` without its division: the horizon may lie along ``V``).
@@ -80,17 +85,19 @@ import math
 import numpy as np
 
 from ..camera import Camera
+from ..falloff import RATIONAL
 
 __all__ = [
     "directions", "orientation_of", "plane_coords", "receiver_frame", "slice_weights",
     "tangent_angle", "occluded_measure", "HorizonState", "horizon_update",
-    "obscurance",
+    "line_integral_rational", "halfline_end", "obscurance",
 ]
 
 PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
 NARROW_INTERVAL = 0.05  # radians: raised intervals narrower than this use one node
 NARROW_SIN = float(np.sin(NARROW_INTERVAL))
 CLIP_EPS = 1e-9  # a clip closer than this to either end of the segment is no clip
+K2_NEGLIGIBLE = 1e32  # (h / R)^2 beyond which the rational falloff's integral is 0 (F < 1e-32)
 
 
 def directions(n: int) -> np.ndarray:
@@ -323,14 +330,115 @@ def _angle(sin_p, cos_p):
     return np.where((cos_p > 0) & (sin_p < NARROW_SIN), series, np.arctan2(sin_p, cos_p))
 
 
-def _piece(ua, ub, vv, t, c, s, dist, falloff, nodes):
-    """Composite midpoint rule for ``F(D) g`` over the angles from unit vectors ``ua`` to
-    ``ub`` (``(cos, sin)`` in the (V, t) frame), with ``g = (n . w)(w . t)``.
+def _piece_measure(ua, ub, width, c, s):
+    """``G(theta_b) - G(theta_a)`` from the unit vectors ``ua``, ``ub`` and the angle
+    ``width`` between them: the integral of ``g`` over the piece."""
+    return (c / 2 * (ub[:, 1] ** 2 - ua[:, 1] ** 2) + s / 2 * width
+            - s / 2 * (ub[:, 1] * ub[:, 0] - ua[:, 1] * ua[:, 0]))
 
-    The piece is cut into ``nodes`` equal angular cells by repeated bisection (no
-    trigonometry); each cell's centre (the bisector of its ends) is one node. Pieces
-    narrower than ``NARROW_INTERVAL`` get a single node. Returns per receiver
-    ``(sum_i g_i F(D_i), sum_i g_i, node count)``; ``dist(omega)`` gives ``D``.
+
+def line_integral_rational(ua, ub, width, c, s, x, e, radius):
+    """The exact integral of ``g F(D)`` over the directions from ``ua`` to ``ub``, for the
+    rational falloff ``F = 1 / (1 + (D / R)^2)`` and an occluder on the line ``x + mu e``.
+
+    ``ua``, ``ub``: unit vectors (``(cos, sin)`` in the ``(V, t)`` frame) with ``ua x ub > 0``,
+    ``width`` the angle between them; ``x``, ``e``: a point of the line relative to ``P`` and
+    its direction (any length), in the same frame. Every ray of the piece is taken to hit
+    the line (the caller restricts the piece to the rays that do).
+
+    Derivation (docs/ALGORITHM.md, "The raise integral in closed form"): with ``phi`` the
+    angle of ``e`` and ``psi = theta - phi``, the ray of angle ``theta`` meets the line at
+    ``D = |h| / |sin psi|``, ``h = x x e / |e|``, so with ``k^2 = (h / R)^2`` and
+    ``S = sin^2 psi``
+
+        F = S / (S + k^2),     g = a0 + a1 cos 2 psi + b1 sin 2 psi,
+
+    ``a0 = s / 2``, ``a1 = (c sin 2 phi - s cos 2 phi) / 2``,
+    ``b1 = (c cos 2 phi + s sin 2 phi) / 2``. Then
+
+        integral g F = a0 J + a1 ((1 + 2 k^2) J - 2 integral S)
+                       + b1 (Delta S - k^2 log((S_b + k^2) / (S_a + k^2)))
+
+    with ``J = integral S / (S + k^2) dpsi = Delta psi - Delta Phi / r``,
+    ``r = sqrt(1 + 1 / k^2)``, ``Phi = arg(cos psi + i r sin psi)``. For ``k^2 > 1``, ``J`` is
+    evaluated as ``(epsilon Delta psi - Delta delta) / r`` with ``epsilon = r - 1`` and
+    ``delta = Phi - psi = arg(cos^2 psi + r sin^2 psi + i epsilon sin psi cos psi)``, which
+    keeps its relative precision when ``k`` is large (``J ~ integral S / k^2``). Every
+    difference of a function at the two ends is formed from products with ``sin(width)``
+    (``Delta S = sin(width) sin(psi_a + psi_b)``), so narrow pieces lose nothing either.
+    Beyond ``k^2 = 1e32`` (``F < 1e-32``) the integral is taken as 0.
+    """
+    n2 = e[:, 0] ** 2 + e[:, 1] ** 2
+    ie2 = 1.0 / n2
+    k2 = (_cross(x, e) / radius) ** 2 * ie2
+    # cos psi and sin psi at both ends, times |e| (only their products are needed)
+    ca = ua[:, 0] * e[:, 0] + ua[:, 1] * e[:, 1]
+    sa = e[:, 0] * ua[:, 1] - e[:, 1] * ua[:, 0]
+    cb = ub[:, 0] * e[:, 0] + ub[:, 1] * e[:, 1]
+    sb = e[:, 0] * ub[:, 1] - e[:, 1] * ub[:, 0]
+    sw = _cross(ua, ub)                               # sin(width) = sin(psi_b - psi_a)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        small = k2 <= 1.0
+        ir = np.sqrt(k2 / (1.0 + k2))                  # 1 / r
+        j_small = width - ir * np.arctan2(ir * sw * n2, ir * ir * (ca * cb) + sa * sb)
+        r = np.sqrt(1.0 + 1.0 / k2)
+        eps = (1.0 / k2) / (r + 1.0)                   # r - 1
+        xa, xb = ca * ca + r * (sa * sa), cb * cb + r * (sb * sb)
+        pa, pb = sa * ca, sb * cb
+        j_large = (eps * width - np.arctan2(eps * (pb * xa - pa * xb),
+                                            xa * xb + eps * eps * (pa * pb))) / r
+        j = np.where(small, j_small, j_large)
+        int_s = (width - (ca * cb - sa * sb) * ie2 * sw) / 2
+        d_s = sw * ((sa * cb + ca * sb) * ie2)
+        i_cos = (1.0 + 2.0 * k2) * j - 2.0 * int_s
+        i_sin = np.where(k2 > 0.0, d_s - k2 * np.log1p(d_s / (sa * sa * ie2 + k2)), d_s)
+    cos2p = (e[:, 0] * e[:, 0] - e[:, 1] * e[:, 1]) * ie2
+    sin2p = 2.0 * e[:, 0] * e[:, 1] * ie2
+    a1 = (c * sin2p - s * cos2p) / 2
+    b1 = (c * cos2p + s * sin2p) / 2
+    out = s / 2 * j + a1 * i_cos + b1 * i_sin
+    return np.where(k2 > K2_NEGLIGIBLE, 0.0, out)
+
+
+def halfline_end(ua, ub, e):
+    """The rays of the piece ``ua .. ub`` that reach a half-line starting at or above
+    ``ua`` with direction ``e``: those up to ``e``'s own direction (the half-line's point
+    at infinity). Returns ``(u_end, hit)``: the end of the rays that hit (``ub`` or
+    ``e / |e|``) and whether any ray does (``ua x e > 0``)."""
+    ln = np.hypot(e[:, 0], e[:, 1])
+    eh = e / np.where(ln > 0, ln, 1.0)[:, None]
+    hit = _cross(ua, eh) > 0
+    before = _cross(eh, ub) > 0                    # e's direction comes before ub
+    return np.where(before[:, None], eh, ub), hit
+
+
+def _exact_on_line(ua, ub, width, c, s, x, e, radius, halfline):
+    """``(integral of g F, integral of g)`` over the piece ``ua .. ub`` whose occluder is the
+    line ``x + mu e``: all of it (a segment that every ray of the piece meets) or, where
+    ``halfline``, the rays up to ``e``'s direction (:func:`halfline_end`; the others
+    reach nothing, ``F = 0``)."""
+    u_end, hit = halfline_end(ua, ub, e)
+    u_end = np.where(halfline[:, None], u_end, ub)
+    hit = hit | ~halfline
+    w_end = np.where(halfline, _angle(_cross(ua, u_end), np.sum(ua * u_end, -1)), width)
+    part = line_integral_rational(ua, u_end, w_end, c, s, x, e, radius)
+    return np.where(hit, part, 0.0), _piece_measure(ua, ub, width, c, s)
+
+
+def _piece(ua, ub, width, vv, t, c, s, dist, falloff, nodes, exact=None):
+    """The integral of ``F(D) g`` over the angles from unit vectors ``ua`` to ``ub``
+    (``(cos, sin)`` in the (V, t) frame, ``width`` apart), with ``g = (n . w)(w . t)``.
+
+    Pieces narrower than ``NARROW_INTERVAL`` get a single node (the bisector of ``ua`` and
+    ``ub``). A wider piece is integrated by ``exact(ua, ub, width, sel)`` where given
+    (the rational falloff: :func:`line_integral_rational`), otherwise by the composite
+    midpoint rule: the piece is cut into ``nodes`` equal angular cells by repeated
+    bisection (no trigonometry); each cell's centre (the bisector of its ends) is one node.
+
+    Returns per receiver ``(num, den, scale)``: for the quadrature ``num = sum_i g_i F(D_i)``
+    and ``den = sum_i g_i``, and ``scale`` (the cell width) turns them into the piece's
+    integrals of ``g F`` and ``g``; an exact piece returns those integrals with
+    ``scale = 1``. ``dist(omega)`` gives ``D``.
     """
     sin_p = _cross(ua, ub)
     cos_p = np.sum(ua * ub, axis=-1)
@@ -338,8 +446,14 @@ def _piece(ua, ub, vv, t, c, s, dist, falloff, nodes):
     narrow = (cos_p > 0) & (sin_p < NARROW_SIN)
     num = np.zeros(len(c))
     den = np.zeros(len(c))
+    scale = np.ones(len(c))
     levels = int(nodes).bit_length() - 1
-    for lv, use in ((0, narrow & ~empty), (levels, ~narrow & ~empty)):
+    wide = ~narrow & ~empty
+    if exact is not None:
+        if wide.any():
+            num[wide], den[wide] = exact(ua[wide], ub[wide], width[wide], wide)
+        wide = np.zeros_like(wide)
+    for lv, use in ((0, narrow & ~empty), (levels, wide)):
         if not use.any():
             continue
         bounds = [ua[use], ub[use]]
@@ -357,8 +471,8 @@ def _piece(ua, ub, vv, t, c, s, dist, falloff, nodes):
             nu += g * falloff(dist(omega, use))
             de += g
         num[use], den[use] = nu, de
-    count = np.where(narrow, 1, 1 << levels)
-    return num, den, count
+        scale[use] = width[use] / (1 << lv)
+    return num, den, scale
 
 
 def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspective=True,
@@ -382,7 +496,8 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         Skirts run along view rays: from the origin through ``S`` (perspective) or
         along ``+b`` (orthographic).
     nodes : int
-        Nodes (a power of 2) of the composite midpoint rule per piece of a raised interval.
+        Nodes (a power of 2) of the composite midpoint rule per piece of a raised interval
+        (not used by the rational falloff, integrated in closed form).
     mode : {"segment", "endpoint"}
         Falloff distance: exact distance to the segment, or ``|S - P|``.
     active : ndarray of bool (…), optional
@@ -458,14 +573,37 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
             def dist_wall(omega, sel):
                 return _ray_skirt_distance(p[sel], omega, q0[sel], wall[sel])
 
-            num1, den1, n1 = _piece(us_, u_mid, vv, t, c, s, dist_segment, falloff, nodes)
-            num2, den2, n2 = _piece(u_mid, uh, vv, t, c, s, dist_wall, falloff, nodes)
-            # where both pieces count, weight each by its angular width per node
-            both = (den1 > 0) & (den2 > 0)
+            exact_segment = exact_wall = None
+            if getattr(falloff, "code", None) == RATIONAL:
+                # the piece's occluder in the (V, t) frame: a point x (relative to P) and a
+                # direction e of its line
+                def frame(vec, sel):
+                    return np.stack([np.sum(vec * vv[sel], -1), np.sum(vec * t[sel], -1)], -1)
+
+                def exact_segment(ua, ub, width, sel):
+                    # a segment: every ray of the piece meets it; a skirt: rays up to the
+                    # view ray's direction
+                    x = frame(np.where(point[sel, None], q0[sel], sp[sel]) - p[sel], sel)
+                    e = frame(np.where(point[sel, None], sp[sel] - q0[sel], down[sel]), sel)
+                    return _exact_on_line(ua, ub, width, c[sel], s[sel], x, e,
+                                          falloff.radius, halfline=~point[sel])
+
+                def exact_wall(ua, ub, width, sel):
+                    x = frame(q0[sel] - p[sel], sel)
+                    e = frame(wall[sel], sel)
+                    return _exact_on_line(ua, ub, width, c[sel], s[sel], x, e,
+                                          falloff.radius, halfline=np.ones(len(x), bool))
+
             w1 = _angle(_cross(us_, u_mid), np.sum(us_ * u_mid, axis=-1))
             w2 = delta - w1
-            f1 = np.where(both, w1 / n1, 1.0)
-            f2 = np.where(both, w2 / n2, 1.0)
+            num1, den1, f1 = _piece(us_, u_mid, w1, vv, t, c, s, dist_segment, falloff, nodes,
+                                    exact_segment)
+            num2, den2, f2 = _piece(u_mid, uh, w2, vv, t, c, s, dist_wall, falloff, nodes,
+                                    exact_wall)
+            # where both pieces count, each one's sums become integrals (times its scale)
+            both = (den1 > 0) & (den2 > 0)
+            f1 = np.where(both, f1, 1.0)
+            f2 = np.where(both, f2, 1.0)
             num, den = num1 * f1 + num2 * f2, den1 * f1 + den2 * f2
             with np.errstate(invalid="ignore", divide="ignore"):
                 fmean = np.where((kind != PREV_NONE) & (den > 0), num / den, fmean)

@@ -70,8 +70,9 @@ from __future__ import annotations
 
 from .checks import (check_close, check_monotone_heightfield, check_plane_unoccluded,
                      check_rejects, check_scale_invariance, check_transpose)
-from .known import (STEP_PROFILE_ERROR, check_step_profile, check_unit_bins, step_profile,
-                    step_profile_obscurance, unit_bins_settings)
+from .known import (STEP_PROFILE_ERROR, STEP_PROFILE_RATIONAL_ERROR, check_step_profile,
+                    check_unit_bins, step_profile, step_profile_obscurance,
+                    step_profile_tolerance, unit_bins_settings)
 from .scenes import (fast_ao, plane_depth, plane_normal_visible, reference_ao, scaled_gbuffer,
                      scaled_settings, scene_scale, transposed_gbuffer, unit_falloff_settings,
                      with_normals)
@@ -94,7 +95,8 @@ __all__ = [
     "check_running_sums", "check_sector_average", "check_slice_weights",
     "check_rejects", "check_step_profile", "check_unit_bins",
     # known answers
-    "STEP_PROFILE_ERROR", "step_profile", "step_profile_obscurance", "unit_bins_settings",
+    "STEP_PROFILE_ERROR", "STEP_PROFILE_RATIONAL_ERROR", "step_profile",
+    "step_profile_obscurance", "step_profile_tolerance", "unit_bins_settings",
     # strategies
     "cameras", "depth_buffers", "gbuffers", "settings", "ao_cases", "raised_depths",
     "bad_depths",

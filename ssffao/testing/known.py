@@ -20,19 +20,33 @@ import math
 import numpy as np
 
 from ..camera import OrthographicCamera
+from ..falloff import RATIONAL
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .checks import _ao, _receivers_mask, check_close
 from .tolerances import AO_ATOL
 
 __all__ = ["step_profile", "step_profile_obscurance", "check_step_profile",
-           "unit_bins_settings", "check_unit_bins", "STEP_PROFILE_ERROR"]
+           "unit_bins_settings", "check_unit_bins", "STEP_PROFILE_ERROR",
+           "STEP_PROFILE_RATIONAL_ERROR", "step_profile_tolerance"]
 
 STEP_PROFILE_ERROR = 0.06
-"""``|A - A_exact| <= STEP_PROFILE_ERROR / nodes^2`` in :func:`check_step_profile`: the
-error of the method's composite midpoint rule on the raised intervals, which falls as
-``1 / nodes^2`` (measured on the default profile: 4.0e-4 with 8 nodes, 1.0e-4 with 16,
-2.5e-5 with 32)."""
+"""``|A - A_exact| <= STEP_PROFILE_ERROR / nodes^2`` in :func:`check_step_profile` for a
+falloff integrated by the composite midpoint rule: its error on the raised intervals falls
+as ``1 / nodes^2`` (measured on the default profile with the exponential falloff: 4.0e-4
+with 8 nodes, 1.0e-4 with 16, 2.5e-5 with 32)."""
+
+STEP_PROFILE_RATIONAL_ERROR = 2e-6
+"""``|A - A_exact|`` bound for the rational falloff, whose wide pieces are integrated in
+closed form: what is left is the single node of pieces narrower than ``NARROW_INTERVAL``
+(measured: 5e-16 on the default profile, which has none; 7.9e-7 with 16 directions)."""
+
+
+def step_profile_tolerance(settings: Settings) -> float:
+    """The tolerance :func:`check_step_profile` uses for ``settings``."""
+    if settings.falloff_fn.code == RATIONAL:
+        return STEP_PROFILE_RATIONAL_ERROR
+    return STEP_PROFILE_ERROR / settings.quadrature ** 2
 
 
 def step_profile(*, size: int = 17, pixel: float = 0.04, depth: float = 1.0,
@@ -154,7 +168,8 @@ def step_profile_obscurance(gbuffer: GBuffer, settings: Settings, column: int):
 def check_step_profile(ao_fn, *, tol: float | None = None, **profile):
     """``ao_fn`` on :func:`step_profile` (keywords ``profile`` passed on) agrees with
     :func:`step_profile_obscurance` within ``tol`` (default ``STEP_PROFILE_ERROR /
-    quadrature^2``) at every floor receiver. Returns the largest difference. ``ao_fn``
+    quadrature^2``, or ``STEP_PROFILE_RATIONAL_ERROR`` for the rational falloff:
+    :func:`step_profile_tolerance`) at every floor receiver. Returns the largest difference. ``ao_fn``
     must honour ``near_radius`` (the near field covers the buffer) and the settings'
     falloff, quadrature and falloff distance; the answer is the segment distance's
     (``falloff_distance="endpoint"`` is a different estimator and is refused)."""
@@ -164,7 +179,7 @@ def check_step_profile(ao_fn, *, tol: float | None = None, **profile):
     g, s = step_profile(**profile)
     column = profile.get("column", 11)
     if tol is None:
-        tol = STEP_PROFILE_ERROR / s.quadrature ** 2
+        tol = step_profile_tolerance(s)
     exact = step_profile_obscurance(g, s, column)
     a = _ao(ao_fn, g, s, "step profile")
     floor = np.isfinite(exact)
