@@ -8,7 +8,7 @@ import json
 from dataclasses import dataclass, field
 
 from . import validation as V
-from .falloff import Falloff, make_falloff
+from .falloff import RATIONAL, Falloff, make_falloff
 
 __all__ = ["Settings", "METHODS"]
 
@@ -63,9 +63,14 @@ class Settings:
         functions need a number.
     quadrature : int
         Nodes (a power of 2) of the composite midpoint rule per piece of a raised horizon
-        interval, for the falloff integral. The rational falloff does not use it: its
-        pieces are integrated in closed form (narrow ones, below 0.05 rad, by one node
-        for every falloff).
+        interval, for the falloff integral (pieces narrower than 0.05 rad take one node).
+    piece_integral : {"midpoint", "closed_form"}
+        How a wide piece of a raised interval is integrated: by the midpoint rule with
+        ``quadrature`` nodes (default), or, for the rational falloff, exactly in closed
+        form (one ``atan2`` and one ``log1p`` a piece; other falloffs keep the midpoint
+        rule). The two differ by the midpoint rule's error (docs/accuracy.md); the
+        closed form is the formula a shader would use, the midpoint rule the faster one
+        on a CPU (docs/performance.md).
     falloff_distance : {"segment", "endpoint"}
         Distance at which a raised horizon interval evaluates the falloff: exact
         distance along each ray to the segment between the previous and the new sample,
@@ -97,6 +102,7 @@ class Settings:
     falloff: object = "rational"
     radius: float | None = None
     quadrature: int = 4
+    piece_integral: str = "midpoint"
     falloff_distance: str = "segment"
     guard: tuple | None = None
     skip_sky: bool = True
@@ -126,6 +132,7 @@ class Settings:
             raise ValueError(f"quadrature must be a power of 2 (1, 2, 4, ...), got {q}")
         s(self, "quadrature", q)
         V.choice(self.falloff_distance, "falloff_distance", ("segment", "endpoint"))
+        V.choice(self.piece_integral, "piece_integral", ("midpoint", "closed_form"))
         for name in ("lod", "far_only", "near_exact", "skip_sky", "skip_unreachable",
                      "skip_converged"):
             s(self, name, V.boolean(getattr(self, name), name))
@@ -158,6 +165,15 @@ class Settings:
                              "ssffao.api.default_radius); give radius= to call a stage "
                              "directly")
         return self._falloff
+
+    @property
+    def closed_form(self) -> bool:
+        """Whether wide pieces are integrated in closed form: ``piece_integral`` asks for
+        it and the falloff has one (the rational falloff)."""
+        f = self.falloff
+        rational = (f == "rational" if isinstance(f, str)
+                    else isinstance(f, Falloff) and f.code == RATIONAL)
+        return self.piece_integral == "closed_form" and rational
 
     @property
     def orientations(self) -> int:

@@ -127,7 +127,7 @@ def test_closed_form_is_the_limit_of_the_midpoint_rule():
     # 5.8e-6 at 4, 16, 64 nodes on this buffer), so the closed form is its limit
     g = ssffao.demo_gbuffer(size=(24, 14))
     radius = 3.0
-    exact = ref_ao(g, Settings(radius=radius)).obscurance
+    exact = ref_ao(g, Settings(radius=radius, piece_integral="closed_form")).obscurance
     user = make_falloff(lambda d: 1.0 / (1.0 + (d / radius) ** 2), radius)
     errs = []
     for nodes in (4, 32):
@@ -135,3 +135,24 @@ def test_closed_form_is_the_limit_of_the_midpoint_rule():
         errs.append(float(np.nanmax(np.abs(a - exact))))
     assert errs[0] > 1e-5                      # the buffer has wide raises
     assert errs[1] < errs[0] / 30 and errs[1] < 1e-4, errs
+
+
+def test_closed_form_is_asked_for():
+    # the default is the midpoint rule; the closed form exists for the rational falloff only
+    assert not Settings(radius=1.0).closed_form
+    assert Settings(radius=1.0, piece_integral="closed_form").closed_form
+    assert not Settings(radius=1.0, falloff="linear", piece_integral="closed_form").closed_form
+    with pytest.raises(ValueError, match="piece_integral"):
+        Settings(radius=1.0, piece_integral="gauss")
+
+
+def test_fast_closed_form_equals_reference_end_to_end():
+    from ssffao.fast.combine import ambient_obscurance as fast_ao
+    g = ssffao.demo_gbuffer(size=(32, 18))
+    for method in ("ssffao", "mipmap", "dense"):
+        s = Settings(radius=3.0, piece_integral="closed_form")
+        a = fast_ao(g, s, method=method).obscurance
+        b = ref_ao(g, s, method=method).obscurance
+        mid = ref_ao(g, s.replace(piece_integral="midpoint"), method=method).obscurance
+        assert np.nanmax(np.abs(a - b)) < 1e-12
+        assert np.nanmax(np.abs(mid - b)) > 1e-5        # the closed form ran

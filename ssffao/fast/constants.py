@@ -45,7 +45,7 @@ MarchC = namedtuple("MarchC", [
     "ratio",        # far_spacing * 2 pi / N: a bin of B steps is taken once B <= ratio * r
     "hw_scale",     # sector_scale * 2 pi / N: the sector window spans hw_scale * r lines
     "near_radius",  # pixels
-    "levels",       # bisection levels of the falloff quadrature (nodes = 2 ** levels)
+    "levels",       # levels of the falloff quadrature (nodes = 2 ** levels); -1: closed form
     "endpoint",     # falloff at the sample (True) or at the segment (False)
     "far_only",     # no near field
     "reach",        # the falloff's support when the reach skip is on, else inf
@@ -94,7 +94,7 @@ def march_constants(settings, method_code: int, n_levels: int, reach: float,
     return MarchC(int(method_code), int(settings.b0), int(n_levels),
                   settings.far_spacing * 2 * math.pi / n,
                   settings.sector_scale * 2 * math.pi / n, float(settings.near_radius),
-                  quadrature_levels(settings.quadrature),
+                  -1 if settings.closed_form else quadrature_levels(settings.quadrature),
                   settings.falloff_distance == "endpoint", bool(settings.far_only),
                   float(reach), bool(converge))
 

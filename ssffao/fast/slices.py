@@ -235,7 +235,14 @@ def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
     sw = uac * ubs - uas * ubc             # sin(w)
     if k2 <= 1.0:
         ir = math.sqrt(k2 / (1.0 + k2))
-        j = w - ir * _atan2(ir * sw * n2, ir * ir * (ca * cb) + sa * sb)
+        # the first argument is >= 0: half of atan2's branches
+        yy, xx = ir * sw * n2, ir * ir * (ca * cb) + sa * sb
+        if xx > 0.0:
+            j = w - ir * _atan_pos(yy / xx)
+        elif xx < 0.0:
+            j = w - ir * (math.pi - _atan_pos(yy / -xx))
+        else:
+            j = w - ir * (math.pi / 2 if yy > 0.0 else 0.0)
     else:
         r = math.sqrt(1.0 + 1.0 / k2)
         eps = (1.0 / k2) / (r + 1.0)
@@ -245,8 +252,11 @@ def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
     int_s = (w - (ca * cb - sa * sb) * ie2 * sw) / 2
     d_s = sw * ((sa * cb + ca * sb) * ie2)
     i_cos = (1.0 + 2.0 * k2) * j - 2.0 * int_s
-    if k2 > 0.0:
+    if k2 > 1.0:
         i_sin = d_s - k2 * _log1p(d_s / (sa * sa * ie2 + k2))
+    elif k2 > 0.0:
+        # k^2 <= 1: the rounding of 1 + y costs at most k^2 ulp here, no correction needed
+        i_sin = d_s - k2 * math.log(1.0 + d_s / (sa * sa * ie2 + k2))
     else:
         i_sin = d_s
     cos2p = (ec * ec - es * es) * ie2
@@ -290,8 +300,9 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
     narrower than ``NARROW_INTERVAL``); node ``i`` is ``u_a`` rotated by ``(i + 1/2) w / n``
     (the rotation by half a cell from the series of :func:`_sincos_small`, the next ones
     by a cell each). A single node is the bisector ``m = u_a + u_b`` left unnormalised:
-    ``D`` and ``F`` scale with ``|m|^2 = nn``, ``g`` by ``nn``. A wide piece under the
-    rational falloff is integrated exactly instead (:func:`_exact_piece`).
+    ``D`` and ``F`` scale with ``|m|^2 = nn``, ``g`` by ``nn``. ``levels = -1`` (the
+    rational falloff with ``piece_integral="closed_form"``) integrates a wide piece
+    exactly instead (:func:`_exact_piece`).
 
     Returns ``(num, den, scale, wide)``: ``num = sum_i g_i F_i``, ``den = sum_i g_i`` and
     the factor ``scale = w / (n nn)`` that turns them into integrals (an exact piece:
@@ -300,7 +311,8 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
         return 0.0, 0.0, 1.0, False
     if cos_p > 0.0 and sin_p < NARROW_SIN:
         levels = 0
-    elif fo.code == RATIONAL:
+    elif levels < 0:
+        # the closed form (only asked for with the rational falloff)
         num, den = _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment,
                                 inv_r)
         return num, den, 1.0, True

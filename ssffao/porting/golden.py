@@ -143,8 +143,19 @@ def _pit():
     return depth, cam, (2, 2), s
 
 
+def _boxes_closed():
+    cam = PerspectiveCamera(15.0, 16.0, 9.0, 8.0)
+    u, v = _grid((16, 18))
+    depth = 0.9 - 0.01 * v
+    depth[3:8, 3:7] = 0.55
+    depth[9:14, 10:15] = 0.65
+    s = Settings(directions=8, b0=2, near_radius=2.0, falloff="rational", radius=0.35,
+                 piece_integral="closed_form")
+    return depth, cam, (2, 2), s
+
+
 CASES = {"plane": _plane, "step": _step, "ortho_bumps": _ortho_bumps, "sky_edge": _sky_edge,
-         "pit": _pit}
+         "pit": _pit, "boxes_closed": _boxes_closed}
 
 
 def case_inputs(name: str):
@@ -310,6 +321,11 @@ def write(out_dir=None, *, cases=None) -> Path:
         },
         "cases": {},
     }
+    old = out / "manifest.json"
+    if cases and old.exists():
+        # regenerating some cases keeps the others' entries
+        kept = json.loads(old.read_text()).get("cases", {})
+        manifest["cases"] = {k: v for k, v in kept.items() if k in CASES and k not in names}
     for name in names:
         g, s = case_inputs(name)
         arrays = record(g, s)
@@ -336,6 +352,8 @@ _DESCRIPTIONS = {
                 "falloff, far_spacing 0.8",
     "pit": "perspective, square pit; far field only (from 1 px), constant falloff, endpoint "
            "distance, 8 nodes",
+    "boxes_closed": "perspective, two boxes on a sloped floor; rational falloff integrated in "
+                    "closed form",
 }
 
 

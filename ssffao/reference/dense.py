@@ -186,5 +186,6 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
         a, b = plane_coords(gbuffer.camera, alpha, uk, vk, np.where(valid, d, 1.0))
         horizon_update(state, np.stack([a, b], axis=-1), valid, falloff,
                        camera_perspective=gbuffer.camera.is_perspective,
-                       nodes=settings.quadrature, mode=settings.falloff_distance, active=active)
+                       nodes=settings.quadrature, closed_form=settings.closed_form,
+                       mode=settings.falloff_distance, active=active)
     return state

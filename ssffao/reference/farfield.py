@@ -64,7 +64,8 @@ def far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonState, pro
             sample[:, 0] *= -1
         horizon_update(state, sample, ok, settings.falloff_fn,
                        camera_perspective=gbuffer.camera.is_perspective,
-                       nodes=settings.quadrature, mode=settings.falloff_distance,
+                       nodes=settings.quadrature, closed_form=settings.closed_form,
+                       mode=settings.falloff_distance,
                        active=sched.active & active,
                        near_edge=footprint_edge(gbuffer, rec, grid, s_p, sigma, s_c, size))
     return state

@@ -108,7 +108,8 @@ def point_far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonStat
         a, b = plane_coords(gbuffer.camera, alphas[j], u, v, np.where(ok, d, 1.0))
         horizon_update(state, np.stack([a, b], axis=-1), ok, settings.falloff_fn,
                        camera_perspective=gbuffer.camera.is_perspective,
-                       nodes=settings.quadrature, mode=settings.falloff_distance, active=act)
+                       nodes=settings.quadrature, closed_form=settings.closed_form,
+                       mode=settings.falloff_distance, active=act)
     return state
 
 

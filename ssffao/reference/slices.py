@@ -54,13 +54,14 @@ sample ``D = |S - P|``; after a gap (sky, no data) the previous surface is ``S``
 the view ray behind ``S``. The interval adds ``integral g F(D(theta)) dtheta``,
 ``g = (n . w) sin(theta)``, over ``[theta_S, theta_h]``:
 
-* for the rational falloff, in closed form (:func:`line_integral_rational`: one ``atan2``
-  and one ``log1p`` per piece; docs/ALGORITHM.md derives it);
-* for any other falloff, as ``(G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) /
+* by default, as ``(G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) /
   sum_i w_i g_i`` with the composite midpoint rule in the angle: the interval is cut into
   ``quadrature`` (a power of 2, default 4) equal cells by repeated bisection of the two
   unit directions, and each cell's centre direction is a node (no trigonometry): exact
   for constant ``F``;
+* with ``piece_integral="closed_form"`` and the rational falloff, exactly
+  (:func:`line_integral_rational`: one ``atan2`` and one ``log1p`` per piece;
+  docs/ALGORITHM.md derives it);
 * for a piece narrower than ``NARROW_INTERVAL`` = 0.05 rad, by one node (its bisector),
   whatever the falloff.
 
@@ -476,7 +477,8 @@ def _piece(ua, ub, width, vv, t, c, s, dist, falloff, nodes, exact=None):
 
 
 def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspective=True,
-                   nodes: int = 4, mode: str = "segment", active=None, near_edge=None):
+                   nodes: int = 4, closed_form: bool = False, mode: str = "segment",
+                   active=None, near_edge=None):
     """Update ``state`` with one sample per receiver.
 
     The same update for one receiver, in scalars, is
@@ -496,8 +498,10 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         Skirts run along view rays: from the origin through ``S`` (perspective) or
         along ``+b`` (orthographic).
     nodes : int
-        Nodes (a power of 2) of the composite midpoint rule per piece of a raised interval
-        (not used by the rational falloff, integrated in closed form).
+        Nodes (a power of 2) of the composite midpoint rule per piece of a raised interval.
+    closed_form : bool
+        Integrate wide pieces exactly (:func:`line_integral_rational`; the falloff must be
+        the rational one) instead of by the midpoint rule.
     mode : {"segment", "endpoint"}
         Falloff distance: exact distance to the segment, or ``|S - P|``.
     active : ndarray of bool (…), optional
@@ -574,7 +578,9 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
                 return _ray_skirt_distance(p[sel], omega, q0[sel], wall[sel])
 
             exact_segment = exact_wall = None
-            if getattr(falloff, "code", None) == RATIONAL:
+            if closed_form:
+                if getattr(falloff, "code", None) != RATIONAL:
+                    raise ValueError("closed_form needs the rational falloff")
                 # the piece's occluder in the (V, t) frame: a point x (relative to P) and a
                 # direction e of its line
                 def frame(vec, sel):

@@ -20,7 +20,6 @@ import math
 import numpy as np
 
 from ..camera import OrthographicCamera
-from ..falloff import RATIONAL
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .checks import _ao, _receivers_mask, check_close
@@ -37,14 +36,15 @@ as ``1 / nodes^2`` (measured on the default profile with the exponential falloff
 with 8 nodes, 1.0e-4 with 16, 2.5e-5 with 32)."""
 
 STEP_PROFILE_RATIONAL_ERROR = 2e-6
-"""``|A - A_exact|`` bound for the rational falloff, whose wide pieces are integrated in
-closed form: what is left is the single node of pieces narrower than ``NARROW_INTERVAL``
-(measured: 5e-16 on the default profile, which has none; 7.9e-7 with 16 directions)."""
+"""``|A - A_exact|`` bound with ``piece_integral="closed_form"`` (the rational falloff's
+wide pieces integrated exactly): what is left is the single node of pieces narrower than
+``NARROW_INTERVAL`` (measured: 5e-16 on the default profile, which has none; 7.9e-7 with
+16 directions)."""
 
 
 def step_profile_tolerance(settings: Settings) -> float:
     """The tolerance :func:`check_step_profile` uses for ``settings``."""
-    if settings.falloff_fn.code == RATIONAL:
+    if settings.closed_form:
         return STEP_PROFILE_RATIONAL_ERROR
     return STEP_PROFILE_ERROR / settings.quadrature ** 2
 
@@ -52,7 +52,8 @@ def step_profile_tolerance(settings: Settings) -> float:
 def step_profile(*, size: int = 17, pixel: float = 0.04, depth: float = 1.0,
                  height: float = 0.25, column: int = 11, normal=(0.25, -0.15, 1.0),
                  directions: int = 8, radius: float = 0.3, falloff: str = "rational",
-                 quadrature: int = 8, falloff_distance: str = "segment"):
+                 quadrature: int = 8, piece_integral: str = "midpoint",
+                 falloff_distance: str = "segment"):
     """``(GBuffer, Settings)`` of an orthographic step: a ``size x size`` buffer of
     square pixels (``pixel`` view units), floor at ``depth`` for the columns left of
     ``column``, a plateau ``height`` closer to the camera from ``column`` on (the sheet
@@ -65,7 +66,8 @@ def step_profile(*, size: int = 17, pixel: float = 0.04, depth: float = 1.0,
     n = np.asarray(normal, np.float64)
     n = np.broadcast_to(n / np.linalg.norm(n), (h, w, 3)).copy()
     s = Settings(directions=directions, radius=radius, falloff=falloff,
-                 quadrature=quadrature, falloff_distance=falloff_distance,
+                 quadrature=quadrature, piece_integral=piece_integral,
+                 falloff_distance=falloff_distance,
                  near_radius=float(2 * size), near_exact=True)
     return GBuffer(d, cam, 0, 0, n), s
 
@@ -168,8 +170,8 @@ def step_profile_obscurance(gbuffer: GBuffer, settings: Settings, column: int):
 def check_step_profile(ao_fn, *, tol: float | None = None, **profile):
     """``ao_fn`` on :func:`step_profile` (keywords ``profile`` passed on) agrees with
     :func:`step_profile_obscurance` within ``tol`` (default ``STEP_PROFILE_ERROR /
-    quadrature^2``, or ``STEP_PROFILE_RATIONAL_ERROR`` for the rational falloff:
-    :func:`step_profile_tolerance`) at every floor receiver. Returns the largest difference. ``ao_fn``
+    quadrature^2``, or ``STEP_PROFILE_RATIONAL_ERROR`` for the rational falloff in closed
+    form: :func:`step_profile_tolerance`) at every floor receiver. Returns the largest difference. ``ao_fn``
     must honour ``near_radius`` (the near field covers the buffer) and the settings'
     falloff, quadrature and falloff distance; the answer is the segment distance's
     (``falloff_distance="endpoint"`` is a different estimator and is refused)."""

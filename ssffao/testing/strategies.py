@@ -242,8 +242,8 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
     ``b0`` 1..16, 1 or 2 views (tilt 5..45 degrees), LOD on/off, ``near_radius`` 0..16,
     ``sector_scale`` 0..2, ``far_spacing`` 0.5..1.25 (see below), ``near_step`` 0.5..2, exact near field
     on/off, far-only on/off, ``falloffs`` by name, radius ``scale * 10^[log10 radius_rel]``
-    (pass :func:`scene_scale` of the buffer), quadrature 1..8 nodes, segment / endpoint
-    falloff distance, every skip on/off. Keyword ``fixed`` fields override (a value or a
+    (pass :func:`scene_scale` of the buffer), quadrature 1..8 nodes, midpoint or closed-form
+    piece integral, segment / endpoint falloff distance, every skip on/off. Keyword ``fixed`` fields override (a value or a
     strategy), e.g. ``settings(views=2, falloff=st.sampled_from(["linear", "constant"]))``.
 
     ``far_spacing`` stays below ``4 / pi`` by default: with ``far_spacing * 2 pi / N >= 2``
@@ -268,6 +268,7 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
         falloff=st.sampled_from(tuple(falloffs)),
         radius=st.floats(lo, hi).map(lambda e: scale * 10.0 ** e),
         quadrature=st.sampled_from((1, 2, 4, 8)),
+        piece_integral=st.sampled_from(("midpoint", "closed_form")),
         falloff_distance=st.sampled_from(("segment", "endpoint")),
         skip_sky=st.booleans(),
         skip_unreachable=st.booleans(),
