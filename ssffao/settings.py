@@ -63,14 +63,14 @@ class Settings:
         functions need a number.
     quadrature : int
         Nodes (a power of 2) of the composite midpoint rule per piece of a raised horizon
-        interval, for the falloff integral (pieces narrower than 0.05 rad take one node).
-    piece_integral : {"midpoint", "closed_form"}
-        How a wide piece of a raised interval is integrated: by the midpoint rule with
-        ``quadrature`` nodes (default), or, for the rational falloff, exactly in closed
-        form (one ``atan2`` and one ``log1p`` a piece; other falloffs keep the midpoint
-        rule). The two differ by the midpoint rule's error (docs/accuracy.md); the
-        closed form is the formula a shader would use, the midpoint rule the faster one
-        on a CPU (docs/performance.md).
+        interval, for the falloff integral (pieces narrower than 0.05 rad take one node);
+        not used by the rational falloff in closed form.
+    piece_integral : {"closed_form", "midpoint"}
+        How a wide piece of a raised interval is integrated: for the rational falloff,
+        exactly in closed form (default; one ``atan2`` and one ``log1p`` a piece), or by
+        the midpoint rule with ``quadrature`` nodes (every other falloff always uses the
+        midpoint rule). The two differ by the midpoint rule's error, about 2e-4 in A
+        on average with 4 nodes, and take the same time on a CPU (docs/performance.md).
     falloff_distance : {"segment", "endpoint"}
         Distance at which a raised horizon interval evaluates the falloff: exact
         distance along each ray to the segment between the previous and the new sample,
@@ -102,7 +102,7 @@ class Settings:
     falloff: object = "rational"
     radius: float | None = None
     quadrature: int = 4
-    piece_integral: str = "midpoint"
+    piece_integral: str = "closed_form"
     falloff_distance: str = "segment"
     guard: tuple | None = None
     skip_sky: bool = True

@@ -138,9 +138,9 @@ def test_closed_form_is_the_limit_of_the_midpoint_rule():
 
 
 def test_closed_form_is_asked_for():
-    # the default is the midpoint rule; the closed form exists for the rational falloff only
-    assert not Settings(radius=1.0).closed_form
-    assert Settings(radius=1.0, piece_integral="closed_form").closed_form
+    # the closed form is the default; it exists for the rational falloff only
+    assert Settings(radius=1.0).closed_form
+    assert not Settings(radius=1.0, piece_integral="midpoint").closed_form
     assert not Settings(radius=1.0, falloff="linear", piece_integral="closed_form").closed_form
     with pytest.raises(ValueError, match="piece_integral"):
         Settings(radius=1.0, piece_integral="gauss")

@@ -25,9 +25,9 @@ def _bumpy(cam_kind):
 
 
 @pytest.mark.parametrize("impl", ["reference", "fast"])
-@pytest.mark.parametrize("profile", [{}, {"quadrature": 16}, {"directions": 16},
-                                     {"piece_integral": "closed_form"},
-                                     {"piece_integral": "closed_form", "directions": 16},
+@pytest.mark.parametrize("profile", [{}, {"directions": 16},
+                                     {"piece_integral": "midpoint"},
+                                     {"piece_integral": "midpoint", "quadrature": 16},
                                      {"normal": (-0.3, 0.2, 1.0)},
                                      {"falloff": "exponential", "radius": 0.2},
                                      {"height": 0.1, "column": 8}])
@@ -40,9 +40,10 @@ def test_the_step_profile_has_its_known_answer(impl, profile):
 def test_the_step_profile_tolerance_follows_the_integrator():
     # in closed form the rational falloff's wide pieces are exact: the bound does not
     # depend on the nodes; the midpoint rule's falls with their square
-    closed = T.step_profile(quadrature=2, piece_integral="closed_form")[1]
+    closed = T.step_profile(quadrature=2)[1]
     assert T.step_profile_tolerance(closed) == T.STEP_PROFILE_RATIONAL_ERROR < 1e-5
-    assert T.step_profile_tolerance(T.step_profile(quadrature=2)[1]) == 0.06 / 4
+    mid = T.step_profile(quadrature=2, piece_integral="midpoint")[1]
+    assert T.step_profile_tolerance(mid) == 0.06 / 4
     assert T.step_profile_tolerance(T.step_profile(falloff="exponential",
                                                    quadrature=2,
                                                    piece_integral="closed_form")[1]) == 0.06 / 4

@@ -266,11 +266,12 @@ def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
     return s / 2 * j + a1 * i_cos + b1 * i_sin
 
 
-@numba.njit(**INLINE)
+@numba.njit(**JIT)
 def _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment, inv_r):
     """``(integral of g F, integral of g)`` over a wide piece for the rational falloff
     (:func:`ssffao.reference.slices._exact_on_line`): a segment that every ray of the piece
-    meets, or a half-line that the rays reach up to its direction."""
+    meets, or a half-line that the rays reach up to its direction. Not inlined: the
+    quadrature's callers stay small, which the midpoint rule's speed depends on."""
     measure = (c / 2 * (ubs * ubs - uas * uas) + s / 2 * w - s / 2 * (ubs * ubc - uas * uac))
     if segment:
         return _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r), measure

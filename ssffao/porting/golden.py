@@ -143,19 +143,19 @@ def _pit():
     return depth, cam, (2, 2), s
 
 
-def _boxes_closed():
+def _boxes():
     cam = PerspectiveCamera(15.0, 16.0, 9.0, 8.0)
     u, v = _grid((16, 18))
     depth = 0.9 - 0.01 * v
     depth[3:8, 3:7] = 0.55
     depth[9:14, 10:15] = 0.65
     s = Settings(directions=8, b0=2, near_radius=2.0, falloff="rational", radius=0.35,
-                 piece_integral="closed_form")
+                 piece_integral="midpoint")
     return depth, cam, (2, 2), s
 
 
 CASES = {"plane": _plane, "step": _step, "ortho_bumps": _ortho_bumps, "sky_edge": _sky_edge,
-         "pit": _pit, "boxes_closed": _boxes_closed}
+         "pit": _pit, "boxes": _boxes}
 
 
 def case_inputs(name: str):
@@ -352,8 +352,8 @@ _DESCRIPTIONS = {
                 "falloff, far_spacing 0.8",
     "pit": "perspective, square pit; far field only (from 1 px), constant falloff, endpoint "
            "distance, 8 nodes",
-    "boxes_closed": "perspective, two boxes on a sloped floor; rational falloff integrated in "
-                    "closed form",
+    "boxes": "perspective, two boxes on a sloped floor; rational falloff by the midpoint "
+             "rule (4 nodes)",
 }
 
 

@@ -54,14 +54,15 @@ sample ``D = |S - P|``; after a gap (sky, no data) the previous surface is ``S``
 the view ray behind ``S``. The interval adds ``integral g F(D(theta)) dtheta``,
 ``g = (n . w) sin(theta)``, over ``[theta_S, theta_h]``:
 
-* by default, as ``(G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) /
+* for the rational falloff (``piece_integral="closed_form"``, the default), exactly
+  (:func:`line_integral_rational`: one ``atan2`` and one ``log1p`` per piece;
+  docs/ALGORITHM.md derives it);
+* for any other falloff, or with ``piece_integral="midpoint"``, as
+  ``(G(theta_h) - G(theta_S)) * sum_i w_i g_i F(D(theta_i)) /
   sum_i w_i g_i`` with the composite midpoint rule in the angle: the interval is cut into
   ``quadrature`` (a power of 2, default 4) equal cells by repeated bisection of the two
   unit directions, and each cell's centre direction is a node (no trigonometry): exact
   for constant ``F``;
-* with ``piece_integral="closed_form"`` and the rational falloff, exactly
-  (:func:`line_integral_rational`: one ``atan2`` and one ``log1p`` per piece;
-  docs/ALGORITHM.md derives it);
 * for a piece narrower than ``NARROW_INTERVAL`` = 0.05 rad, by one node (its bisector),
   whatever the falloff.
 

@@ -52,7 +52,7 @@ def step_profile_tolerance(settings: Settings) -> float:
 def step_profile(*, size: int = 17, pixel: float = 0.04, depth: float = 1.0,
                  height: float = 0.25, column: int = 11, normal=(0.25, -0.15, 1.0),
                  directions: int = 8, radius: float = 0.3, falloff: str = "rational",
-                 quadrature: int = 8, piece_integral: str = "midpoint",
+                 quadrature: int = 8, piece_integral: str = "closed_form",
                  falloff_distance: str = "segment"):
     """``(GBuffer, Settings)`` of an orthographic step: a ``size x size`` buffer of
     square pixels (``pixel`` view units), floor at ``depth`` for the columns left of
