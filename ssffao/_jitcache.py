@@ -21,7 +21,7 @@ import os
 from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
-_SOURCES = ["falloff.py", "geometry.py"] + sorted(f"fast/{p.name}" for p in (_HERE / "fast").glob("*.py"))
+_SOURCES = ["constants.py", "falloff.py", "geometry.py"] + sorted(f"fast/{p.name}" for p in (_HERE / "fast").glob("*.py"))
 
 
 def cache_root() -> Path:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import validation as V
+from .constants import ASPECT_LIMIT, FOCAL_RANGE, UP_PARALLEL
 
 __all__ = [
     "Camera",
@@ -47,13 +48,6 @@ __all__ = [
 def _finite_positive(name: str, value) -> float:
     return V.positive(value, f"camera parameter {name}")
 
-
-# The focal lengths a perspective camera may have, in pixels: below 1e-6 the rays of a
-# buffer's pixels are 1e6 wide per pixel (squared, they leave float64 for buffers of
-# any size), above 1e12 the field of view is below 1e-9 radians per thousand pixels
-# (use an orthographic camera). fx / fy (sx / sy) within ASPECT_LIMIT of 1.
-FOCAL_RANGE = (1e-6, 1e12)
-ASPECT_LIMIT = 1e3
 
 
 def _focal(name: str, value) -> float:
@@ -271,7 +265,7 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)):
         raise ValueError("eye and target must differ")
     f = f / np.linalg.norm(f)
     s = np.cross(f, up)
-    if np.linalg.norm(s) < 1e-9:
+    if np.linalg.norm(s) < UP_PARALLEL:
         raise ValueError("the up vector is parallel to the viewing direction")
     s = s / np.linalg.norm(s)
     t = np.cross(s, f)

@@ -36,6 +36,8 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from . import validation as V
+from .constants import (DIVISION_FLOOR, FALLOFF_ONE_TOL, FALLOFF_RANGE_SLACK,
+                        FALLOFF_RISE_SLACK)
 
 __all__ = ["Falloff", "FALLOFF_NAMES", "make_falloff", "falloff_eval"]
 
@@ -165,7 +167,7 @@ class Falloff:
     def _nodes(self, t):
         if math.isinf(self.support):
             with np.errstate(divide="ignore"):
-                return np.where(t < 1, self.radius * t / np.maximum(1 - t, 1e-300), np.inf)
+                return np.where(t < 1, self.radius * t / np.maximum(1 - t, DIVISION_FLOOR), np.inf)
         return t * self.support
 
     def _tabulate(self):
@@ -175,11 +177,11 @@ class Falloff:
         vals = np.where(np.isfinite(d), vals, 0.0)
         if math.isinf(self.support):
             vals[-1] = 0.0
-        if abs(vals[0] - 1.0) > 1e-6:
+        if abs(vals[0] - 1.0) > FALLOFF_ONE_TOL:
             raise ValueError(f"falloff must satisfy F(0) = 1, got F(0) = {vals[0]}")
-        if np.any(vals < -1e-12) or np.any(vals > 1 + 1e-12):
+        if np.any(vals < -FALLOFF_RANGE_SLACK) or np.any(vals > 1 + FALLOFF_RANGE_SLACK):
             raise ValueError("falloff values must lie in [0, 1]")
-        if np.any(np.diff(vals) > 1e-9):
+        if np.any(np.diff(vals) > FALLOFF_RISE_SLACK):
             raise ValueError("falloff must be non-increasing in distance")
         tm = (t[:-1] + t[1:]) / 2
         dm = self._nodes(tm)

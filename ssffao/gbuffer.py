@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import validation as V
+from .constants import BENT_NORMAL_MIN, ORTHO_PIXEL_RANGE, TIE_RTOL  # noqa: F401
 from .camera import Camera, OrthographicCamera, PerspectiveCamera, camera_from_dict
 
 __all__ = ["GBuffer", "load_gbuffer", "save_gbuffer", "normals_from_depth", "validate_depth"]
@@ -291,11 +292,8 @@ def _face_the_viewer(n, camera: Camera) -> np.ndarray:
     bent = n + np.maximum(0.0, -nv) * view
     length = np.linalg.norm(bent, axis=-1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
-        bent = np.where(length > 1e-12, bent / length, view)
+        bent = np.where(length > BENT_NORMAL_MIN, bent / length, view)
     return np.where(away[..., None], bent, n)
-
-
-TIE_RTOL = 1e-9
 
 
 def scale_exponent(depth) -> int:
@@ -305,11 +303,6 @@ def scale_exponent(depth) -> int:
     if d.size == 0:
         return 0
     return int(np.frexp(float(np.median(d)))[1])
-
-
-# An orthographic pixel may be at most this many times larger or smaller than the
-# scene's median depth (beyond it the scene is flat, or a needle, to float64).
-ORTHO_PIXEL_RANGE = 1e12
 
 
 def unit_scale(gbuffer: GBuffer, settings):

@@ -25,12 +25,9 @@ from __future__ import annotations
 import numpy as np
 
 from .camera import Camera
+from .constants import HULL_TOL
 
 __all__ = ["sample_sheet", "sheet_param", "sheet_mesh", "on_hull", "HULL_TOL"]
-
-#: Slack of the hull test ``1/2 <= u <= W - 1/2`` (pixels): rounding of rotated sweep
-#: and march coordinates (``cos(3 pi / 2) = -1.8e-16``) must not push an edge sample out.
-HULL_TOL = 1e-9
 
 
 def on_hull(u, v, shape) -> np.ndarray:

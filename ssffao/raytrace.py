@@ -41,6 +41,7 @@ import multiprocessing as mp
 
 import numpy as np
 
+from .constants import INSIDE_PROBE, ORIGIN_OFFSET
 from .falloff import Falloff
 from .gbuffer import GBuffer
 from .geometry import sheet_mesh
@@ -48,8 +49,6 @@ from .geometry import sheet_mesh
 __all__ = ["screen_space_reference", "object_space_reference", "cosine_directions",
            "trace_ao", "TraceStats", "ORIGIN_OFFSET"]
 
-ORIGIN_OFFSET = 1e-4
-INSIDE_PROBE = 0.05  # inside test at this fraction of a pixel's footprint along each ray
 _MISS = 1e36
 
 

@@ -8,6 +8,7 @@ import math
 
 import numba
 
+from ..constants import LEVEL_RUN_TIE
 from .config import INLINE, JIT
 
 __all__ = ["near_end_int", "half_width", "level_run"]
@@ -58,7 +59,7 @@ def level_run(idx, size, sigma, s_p, ratio):
         j = 0
     if ((idx + sigma * j) & 1) != 0:
         j += 1
-    if abs(f - round(f)) < 1e-6 or j < 2:
+    if abs(f - round(f)) < LEVEL_RUN_TIE or j < 2:
         # near a tie (or at the start): the rule itself decides
         while j >= 2 and _rises(nxt, ratio, (idx + sigma * (j - 2)) * size, sigma, s_p):
             j -= 2

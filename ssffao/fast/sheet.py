@@ -15,7 +15,7 @@ import numpy as np
 
 from collections import namedtuple
 
-from ..geometry import HULL_TOL
+from ..constants import HULL_TOL
 from .config import INLINE, JIT
 from .memory import address, load_f64
 

@@ -94,6 +94,7 @@ import os
 import numpy as np
 
 from .. import validation as V
+from ..constants import CAMERA_MATCH_TOL, RIGID_ATOL
 from ..camera import Camera, OrthographicCamera, PerspectiveCamera, camera_from_projection, \
     look_at
 from .atomic import atomic_write_text
@@ -323,7 +324,7 @@ def _camera(form, v, width, height, gx, gy):
 
 def _rigid(m, key):
     r = m[:3, :3]
-    if not (np.allclose(m[3], [0, 0, 0, 1]) and np.allclose(r @ r.T, np.eye(3), atol=1e-5)
+    if not (np.allclose(m[3], [0, 0, 0, 1]) and np.allclose(r @ r.T, np.eye(3), atol=RIGID_ATOL)
             and np.linalg.det(r) > 0):
         raise ValueError(f"key {key!r} must be a rigid transform (a rotation and a "
                          "translation, last row 0 0 0 1; scale the scene, not the camera)")
@@ -423,7 +424,7 @@ def write_camera_json(path, camera: Camera, *, gx: int = 0, gy: int = 0, size=No
     if projection is not None:
         got, want = result["camera"], camera
         if type(got) is not type(want) or not all(
-                math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9)
+                math.isclose(a, b, rel_tol=CAMERA_MATCH_TOL, abs_tol=CAMERA_MATCH_TOL)
                 for a, b in zip(got.to_dict().values(), want.to_dict().values())):
             raise ValueError(f"{where}: camera {want} does not match the projection matrix "
                              f"(which gives {got})")

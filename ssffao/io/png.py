@@ -40,6 +40,7 @@ import warnings
 import numpy as np
 
 from .. import validation as V
+from ..constants import AO_SLACK
 from ._common import as_image_array, ext, read_bytes
 from .atomic import atomic_write_bytes
 
@@ -332,7 +333,7 @@ def check_ao(ao, prefix) -> np.ndarray:
         a = a.astype(np.float64)
     if np.isnan(a).any():
         raise ValueError(f"{prefix}: AO contains {int(np.isnan(a).sum())} NaN values")
-    bad = (a < -1e-6) | (a > 1 + 1e-6)
+    bad = (a < -AO_SLACK) | (a > 1 + AO_SLACK)
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise ValueError(f"{prefix}: AO visibility must lie in [0, 1]; {int(bad.sum())} values "

@@ -74,6 +74,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constants import AO_ATOL, GOLDEN_FRAME_ATOL, GOLDEN_PROXY_TOL
 from ..camera import OrthographicCamera, PerspectiveCamera, camera_from_dict
 from ..gbuffer import GBuffer, unit_scale
 from ..settings import Settings
@@ -241,10 +242,10 @@ def _tolerance(key):
     if key.startswith(("rec_", "grid", "proxy_k0")) or key.endswith(("_valid", "_counts")):
         return {"atol": 0.0, "rtol": 0.0}
     if key.startswith(("frame_", "weights")):
-        return {"atol": 1e-12, "rtol": 0.0}
+        return {"atol": GOLDEN_FRAME_ATOL, "rtol": 0.0}
     if key.startswith("proxy"):
-        return {"atol": 1e-10, "rtol": 1e-10}
-    return {"atol": 1e-9, "rtol": 0.0}
+        return {"atol": GOLDEN_PROXY_TOL, "rtol": GOLDEN_PROXY_TOL}
+    return {"atol": AO_ATOL, "rtol": 0.0}
 
 
 def _stage(key):

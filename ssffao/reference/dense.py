@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import HULL_TOL, on_hull, sample_sheet, sheet_param
+from ..constants import CROSSING_RATE_MIN, HULL_TOL, LATTICE_MERGE
+from ..geometry import on_hull, sample_sheet, sheet_param
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .receivers import Receivers
@@ -51,7 +52,7 @@ def march_samples(alpha: float, limit: float, settings: Settings):
     c, s = np.cos(alpha), np.sin(alpha)
     ts, kinds = [np.zeros(0)], [np.zeros(0, np.int64)]
     for kind, rate in ((EDGE_COLUMN, abs(c)), (EDGE_ROW, abs(s)), (EDGE_DIAGONAL, abs(c - s))):
-        if rate > 1e-12:
+        if rate > CROSSING_RATE_MIN:
             t = np.arange(1, int(np.floor(exact * rate)) + 1) / rate
             ts.append(t)
             kinds.append(np.full(len(t), kind))
@@ -60,7 +61,7 @@ def march_samples(alpha: float, limit: float, settings: Settings):
     order = np.argsort(t, kind="stable")
     t, kind = t[order], kind[order]
     if len(t):
-        keep = np.concatenate([[True], np.diff(t) > 1e-9])   # a lattice point: keep one
+        keep = np.concatenate([[True], np.diff(t) > LATTICE_MERGE])   # a lattice point: keep one
         t, kind = t[keep], kind[keep]
     if np.isfinite(limit):
         k = np.arange(int(np.floor(exact / step)) + 1, int(np.ceil(limit / step)) + 1)

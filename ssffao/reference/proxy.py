@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import GRID_EPS
 from ..geometry import sample_sheet
 from ..gbuffer import GBuffer
 from ..settings import Settings
@@ -103,11 +104,10 @@ def sweep_grid(shape, alpha: float) -> SweepGrid:
     corners_u = np.array([0.0, w, 0.0, w])
     corners_v = np.array([0.0, 0.0, h, h])
     s, i = g.coords(corners_u, corners_v)
-    eps = 1e-9  # keep axis-aligned grids exactly on the pixel centres
-    line0 = int(math.floor(i.min() + eps))
-    line1 = int(math.floor(i.max() - eps))
-    m0 = int(math.floor(s.min() + eps))
-    m1 = int(math.floor(s.max() - eps))
+    line0 = int(math.floor(i.min() + GRID_EPS))
+    line1 = int(math.floor(i.max() - GRID_EPS))
+    m0 = int(math.floor(s.min() + GRID_EPS))
+    m1 = int(math.floor(s.max() - GRID_EPS))
     return SweepGrid(alpha, line0, line1 - line0 + 1, m0, m1 - m0 + 1)
 
 

@@ -80,6 +80,7 @@ import math
 import numpy as np
 
 from ..camera import Camera
+from ..constants import CLIP_EPS, NARROW_INTERVAL, NARROW_SIN  # noqa: F401
 
 __all__ = [
     "directions", "orientation_of", "plane_coords", "receiver_frame", "slice_weights",
@@ -88,9 +89,6 @@ __all__ = [
 ]
 
 PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
-NARROW_INTERVAL = 0.05  # radians: raised intervals narrower than this use one node
-NARROW_SIN = float(np.sin(NARROW_INTERVAL))
-CLIP_EPS = 1e-9  # a clip closer than this to either end of the segment is no clip
 
 
 def directions(n: int) -> np.ndarray:

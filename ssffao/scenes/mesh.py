@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..constants import GROUND_OFFSET
 from .spec import SceneSpec
 
 __all__ = ["load_mesh", "load_hgt", "hgt_mesh", "shared_scenes_dir", "shared_scene",
@@ -176,6 +177,6 @@ def shared_scene(name: str, root: Path | None = None) -> SceneSpec:
         import trimesh
         # a hair below the lowest point, so the model rests on the plane without z-fighting
         size = float(np.ptp(mesh.bounds, axis=0).max())
-        mesh = trimesh.util.concatenate([mesh, ground_plane(mesh, offset=1e-4 * size)])
+        mesh = trimesh.util.concatenate([mesh, ground_plane(mesh, offset=GROUND_OFFSET * size)])
     return SceneSpec(name, mesh, tuple(map(float, eye)), tuple(map(float, target)),
                      float(vfov), radius, description=desc)

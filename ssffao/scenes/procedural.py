@@ -55,6 +55,7 @@ import numpy as np
 import trimesh
 
 from .. import validation as V
+from ..constants import DEGENERATE_AREA, WALL_SLACK
 from .spec import SceneSpec
 
 __all__ = [
@@ -258,7 +259,7 @@ def _arch_wall(u0, u1, y_spring, y_top, thickness, half_column, segments) -> tri
     # The flat spring segments over the columns have zero length when half_column is 0;
     # drop the resulting zero-area triangles.
     m = _mesh(verts, faces)
-    return _mesh(verts, faces[m.area_faces > 1e-12])
+    return _mesh(verts, faces[m.area_faces > DEGENERATE_AREA])
 
 
 def _arcade(n_bays, pitch, storeys, thickness, column_radius, sections, segments):
@@ -617,8 +618,8 @@ def _canyon_profile(depth, floor_half, top_half, rim, n_rim, n_wall, n_floor):
     # and bottom 8% of the wall so the displacement fades in at the rim and floor.
     frac = pts[:, 1] / depth
     wall = np.clip(np.minimum(frac, 1.0 - frac) / 0.08, 0.0, 1.0)
-    on_wall = np.abs(pts[:, 0]) < top_half + 1e-9
-    on_wall &= np.abs(pts[:, 0]) > floor_half - 1e-9
+    on_wall = np.abs(pts[:, 0]) < top_half + WALL_SLACK
+    on_wall &= np.abs(pts[:, 0]) > floor_half - WALL_SLACK
     return pts, normal, np.where(on_wall, wall, 0.0)
 
 

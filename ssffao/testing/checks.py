@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import AO_ATOL, DIVISION_FLOOR, PLANE_RTOL
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .scenes import (_check_transposable, scaled_gbuffer, scaled_settings, transposed_gbuffer,
@@ -54,7 +55,7 @@ def _receivers_mask(gbuffer):
     return np.isfinite(gbuffer.depth[gbuffer.inner])
 
 
-def _is_plane(gbuffer, rtol=1e-9):
+def _is_plane(gbuffer, rtol=PLANE_RTOL):
     pos = gbuffer.positions()
     fin = np.all(np.isfinite(pos), axis=-1)
     p = pos[fin]
@@ -64,11 +65,11 @@ def _is_plane(gbuffer, rtol=1e-9):
     _, sv, vt = np.linalg.svd(p - c, full_matrices=False)
     n = vt[-1]
     resid = np.abs((p - c) @ n).max()
-    scale = max(np.abs(p - c).max(), 1e-300)
+    scale = max(np.abs(p - c).max(), DIVISION_FLOOR)
     return resid <= rtol * scale + 64 * np.finfo(gbuffer.depth.dtype).eps * np.abs(p).max()
 
 
-def check_plane_unoccluded(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=1e-9):
+def check_plane_unoccluded(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=AO_ATOL):
     """A plane seen from a camera occludes nothing: ``A <= tol`` at every receiver.
 
     ``gbuffer`` must hold a plane (:func:`plane_depth`; checked to rounding, so use float64
@@ -103,7 +104,7 @@ def check_plane_unoccluded(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=1
 
 
 def check_scale_invariance(ao_fn, gbuffer: GBuffer, settings: Settings, factor: float, *,
-                           tol=1e-9):
+                           tol=AO_ATOL):
     """Scaling the scene about the camera by ``factor`` -- depth, falloff radius and (for
     orthographic cameras) the pixel size together -- leaves ``A`` unchanged within ``tol``
     (absolute; ``A`` is in ``[0, 1]``). Returns the largest difference."""
@@ -115,7 +116,7 @@ def check_scale_invariance(ao_fn, gbuffer: GBuffer, settings: Settings, factor: 
 
 
 def check_monotone_heightfield(ao_fn, gbuffer: GBuffer, settings: Settings, raised_depth, *,
-                               tol=1e-9):
+                               tol=AO_ATOL):
     """Raising the height field (moving some pixels toward the camera: ``raised_depth <=
     depth``, same sky) never lowers ``A`` of a receiver whose own depth is unchanged.
 
@@ -155,7 +156,7 @@ def check_monotone_heightfield(ao_fn, gbuffer: GBuffer, settings: Settings, rais
     return min(0.0, -worst)
 
 
-def check_transpose(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=1e-9):
+def check_transpose(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=AO_ATOL):
     """Transposing a square buffer with a symmetric camera (``fx = fy`` or ``sx = sy``,
     ``cx = cy``, ``gx = gy``) transposes ``A`` when the ``N`` directions are symmetric under
     transposition (``N`` a multiple of 4). Returns the largest difference.

@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from ..camera import OrthographicCamera
+from ..constants import CROSSING_RATE_MIN, EXIT_DISTANCE_MIN
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .checks import _ao, _receivers_mask, check_close
@@ -127,15 +128,15 @@ def step_profile_obscurance(gbuffer: GBuffer, settings: Settings, column: int):
                 # where the line leaves the hull
                 ts = [math.inf]
                 for q0, dq, lo, hi in ((u0, ca, lo_u, hi_u), (v0, sa, lo_v, hi_v)):
-                    if dq > 1e-12:
+                    if dq > CROSSING_RATE_MIN:
                         ts.append((hi - q0) / dq)
-                    elif dq < -1e-12:
+                    elif dq < -CROSSING_RATE_MIN:
                         ts.append((lo - q0) / dq)
                 t_end = min(ts)
-                if not t_end > 1e-12:
+                if not t_end > EXIT_DISTANCE_MIN:
                     continue                          # the line leaves the buffer at P
                 beta, dist = 0.0, _at_receiver
-                if ca > 1e-12:
+                if ca > CROSSING_RATE_MIN:
                     t_a = (column - 0.5 - u0) / ca
                     t_c = (column + 0.5 - u0) / ca
                     if t_a < t_end:

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from ..camera import Camera, OrthographicCamera
+from ..constants import DIVISION_FLOOR
 from ..gbuffer import GBuffer
 from ..settings import METHODS, Settings
 
@@ -160,7 +161,7 @@ def unit_falloff_settings(settings: Settings, gbuffer: GBuffer) -> Settings:
     pos = gbuffer.positions()
     fin = np.all(np.isfinite(pos), axis=-1)
     extent = float(np.max(np.linalg.norm(pos[fin], axis=-1))) if fin.any() else 1.0
-    return settings.replace(falloff="constant", radius=1e6 * max(extent, 1e-300))
+    return settings.replace(falloff="constant", radius=1e6 * max(extent, DIVISION_FLOOR))
 
 
 def _ao_fn(combine, impl: str, method: str):

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from ..constants import DIVISION_FLOOR, STAGE_RTOL
 from .checks import check_close
 
 
@@ -32,7 +33,7 @@ def _scatter_extreme(values, valid, bins, n_bins, fn, fill):
     return out
 
 
-def check_proxy_conservative(proxy, samples, *, tilt_deg: float = 15.0, rtol: float = 1e-12,
+def check_proxy_conservative(proxy, samples, *, tilt_deg: float = 15.0, rtol: float = STAGE_RTOL,
                              tight: bool = True):
     """The proxy is conservative: every bin of every LOD level is at least as high as
     every valid sample it covers, and each coarser bin at least as high as the finer bins
@@ -56,7 +57,7 @@ def check_proxy_conservative(proxy, samples, *, tilt_deg: float = 15.0, rtol: fl
     m0 = int(proxy.grid.m0)
     n_steps = a.shape[1]
     scale = float(max(np.abs(a[valid]).max(initial=0.0), np.abs(b[valid]).max(initial=0.0),
-                      1e-300))
+                      DIVISION_FLOOR))
     tol = rtol * scale
     beta = math.radians(tilt_deg)
     sb, cb = math.sin(beta), math.cos(beta)
@@ -192,7 +193,7 @@ def _check_lod_pair(fine, coarse, tol, name, tight):
                                  "finer bins' points")
 
 
-def check_running_sums(level, *, rtol: float = 1e-12):
+def check_running_sums(level, *, rtol: float = STAGE_RTOL):
     """The running sums of a level (``sums (n_lines + 1, n_bins, 2)``, ``counts (n_lines
     + 1, n_bins)``) give, for every window of lines ``[i0, i1)`` and every bin, the sum of
     the per-line end points (lines without data add 0) and the count of lines with data;
@@ -211,7 +212,7 @@ def check_running_sums(level, *, rtol: float = 1e-12):
         raise AssertionError("running sums must start at 0 (row 0)")
     vals = np.where(vb[..., None], pts, 0.0)
     absum = np.abs(vals).sum(axis=0).max(initial=0.0)
-    tol = rtol * max(absum, 1e-300) + 1e-300
+    tol = rtol * max(absum, DIVISION_FLOOR) + DIVISION_FLOOR
     i0, i1 = np.triu_indices(nl + 1, k=1)
     csum = np.concatenate([np.zeros((1, nb, 2)), np.cumsum(vals, axis=0)])
     ccnt = np.concatenate([np.zeros((1, nb), np.int64), np.cumsum(vb, axis=0)])
@@ -239,7 +240,7 @@ def check_running_sums(level, *, rtol: float = 1e-12):
 
 
 def check_sector_average(sector_average, level, lines, bins, half_widths, *,
-                         rtol: float = 1e-12):
+                         rtol: float = STAGE_RTOL):
     """``sector_average(level, lines, bins, half_widths) -> (points (n, 2), ok (n,))``
     against a brute-force mean: the window ``[line - h, line + h]`` with the largest
     ``h <= half_width`` that lies inside the level and whose lines all have data at the
@@ -269,12 +270,12 @@ def check_sector_average(sector_average, level, lines, bins, half_widths, *,
         q = int(np.argmax(ok != exp_ok))
         raise AssertionError(f"sector_average ok = {bool(ok[q])} for line {lines[q]}, bin "
                              f"{bins[q]}, half-width {hws[q]}; expected {bool(exp_ok[q])}")
-    scale = max(float(np.abs(pts[vb]).max(initial=0.0)), 1e-300)
+    scale = max(float(np.abs(pts[vb]).max(initial=0.0)), DIVISION_FLOOR)
     return check_close(np.where(ok[:, None], got, 0.0), exp, atol=rtol * scale,
                        what="sector average vs the brute-force window mean")
 
 
-def check_slice_weights(weights, *, atol: float = 1e-12):
+def check_slice_weights(weights, *, atol: float = STAGE_RTOL):
     """Azimuthal widths ``W_j`` (``(N, ...)``) are positive and sum to ``2 pi`` at every
     pixel. Returns the largest deviation of the sum."""
     w = np.asarray(weights, np.float64)

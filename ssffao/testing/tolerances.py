@@ -3,8 +3,7 @@ reference, and the false occlusion each method shows on a plane (measured)."""
 
 from __future__ import annotations
 
-AO_ATOL = 1e-9
-"""Absolute AO tolerance of an implementation against the NumPy reference."""
+from ..constants import AO_ATOL  # noqa: F401  (absolute AO tolerance against the reference)
 
 # Worst false occlusion of a plane measured over a large sweep (tests/property/README.md),
 # with headroom; keys (method, views). Dense is exact to rounding.

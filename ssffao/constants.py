@@ -1,0 +1,243 @@
+"""Every numeric tolerance and cut-off of ssffao: its value, its unit, why it is there, and
+what a float32 port should use in its place.
+
+The modules that use a constant import it from here (and keep its old name importable where
+it was: ``ssffao.geometry.HULL_TOL``, ``ssffao.reference.slices.CLIP_EPS``, ...). Both
+implementations compute in float64 (docs/ALGORITHM.md, "Precision"), so every value below
+is a float64 value. The last column says what a float32 port should use: a measured value
+where this repository has measured one (docs/stability.md), "the same" where the constant
+is a design choice rather than a guard against rounding, and otherwise "not measured" with
+what is known (float32's resolution: ``eps32 = 1.2e-7``, an ulp of ``6.1e-5`` px at
+1000 px). The per-frame parameter records of the Numba kernels are another module,
+:mod:`ssffao.fast.constants`; the false occlusion measured on planes per method is a
+measurement, kept with the test kit (:data:`ssffao.testing.PLANE_TOLERANCE`).
+
+=======================  =================  ===================  ====================================
+name                     value              unit                 float32 port
+=======================  =================  ===================  ====================================
+**sampling and geometry (both implementations)**
+-----------------------------------------------------------------------------------------------------
+``HULL_TOL``             ``1e-9``           px                   not measured; below float32's
+                                                                 resolution: a few ulp of the
+                                                                 coordinate, or the stencil's edge
+                                                                 kinds (no tolerance)
+``GRID_EPS``             ``1e-9``           px                   not measured; below float32's
+                                                                 resolution (as ``HULL_TOL``)
+``CROSSING_RATE_MIN``    ``1e-12``          edge crossings/px    not measured; float32 ``cos(pi/2)``
+                                                                 is ``-4.4e-8``: above the cut, but
+                                                                 its first crossing lies beyond any
+                                                                 near radius
+``EXIT_DISTANCE_MIN``    ``1e-12``          px                   not measured (test kit only)
+``LATTICE_MERGE``        ``1e-9``           px                   not measured; below float32's
+                                                                 resolution of ``t`` (ulp ``1.9e-6``
+                                                                 at 16 px)
+``CLIP_EPS``             ``1e-9``           fraction of ``QS``   not measured; ``1 - 1e-9`` is 1 in
+                                                                 float32, so the guard at the
+                                                                 segment's far end vanishes
+``NARROW_INTERVAL``      ``0.05``           rad                  the same (a choice of the
+                                                                 quadrature, not a guard)
+``NARROW_SIN``           ``sin(0.05)``      1                    the same, rounded to float32
+``LEVEL_RUN_TIE``        ``1e-6``           bins                 not measured (fast path only: any
+                                                                 value above the rounding of the
+                                                                 closed form gives the same schedule)
+``TIE_RTOL``             ``1e-9``           relative             not measured; below ``eps32``
+``BENT_NORMAL_MIN``      ``1e-12``          1 (unit vectors)     not measured
+**input limits**
+-----------------------------------------------------------------------------------------------------
+``FOCAL_RANGE``          ``(1e-6, 1e12)``   px                   not measured
+``ASPECT_LIMIT``         ``1e3``            ratio                not measured
+``ORTHO_PIXEL_RANGE``    ``1e12``           ratio                not measured
+``UP_PARALLEL``          ``1e-9``           1 (unit vectors)     not measured
+**user falloff tables**
+-----------------------------------------------------------------------------------------------------
+``FALLOFF_ONE_TOL``      ``1e-6``           1 (``F``)            the same (above float32's rounding
+                                                                 of ``F`` near 1)
+``FALLOFF_RANGE_SLACK``  ``1e-12``          1 (``F``)            not measured; below ``eps32``
+``FALLOFF_RISE_SLACK``   ``1e-9``           1 (``F``)            not measured; below ``eps32``
+``DIVISION_FLOOR``       ``1e-300``         as the denominator   ``1e-300`` is 0 in float32: the
+                                                                 smallest normal float32, ``1.2e-38``
+**files**
+-----------------------------------------------------------------------------------------------------
+``AO_SLACK``             ``1e-6``           1 (visibility)       the same (above float32's rounding
+                                                                 near 1, ``6e-8``)
+``RIGID_ATOL``           ``1e-5``           1 (``R R^T - I``)    the same: it admits a rotation
+                                                                 stored in float32
+``CAMERA_MATCH_TOL``     ``1e-9``           relative and abs.    not measured
+**ray-traced ground truth (Embree, itself single precision)**
+-----------------------------------------------------------------------------------------------------
+``ORIGIN_OFFSET``        ``1e-4``           relative             the same: chosen for Embree's
+                                                                 float32
+``INSIDE_PROBE``         ``0.05``           pixel footprints     the same: chosen for Embree's
+                                                                 float32
+**procedural scenes**
+-----------------------------------------------------------------------------------------------------
+``DEGENERATE_AREA``      ``1e-12``          scene units^2        none (scene construction, not
+                                                                 ported)
+``WALL_SLACK``           ``1e-9``           scene units          none (scene construction)
+``GROUND_OFFSET``        ``1e-4``           model sizes          none (scene construction)
+**agreement (test kit, golden vectors)**
+-----------------------------------------------------------------------------------------------------
+``AO_ATOL``              ``1e-9``           1 (``A``)            measured for the running sums alone:
+                                                                 ``2e-6`` with Kahan or float64 sums,
+                                                                 ``1e-3`` with plain float32 sums at
+                                                                 2048 lines (docs/stability.md); a
+                                                                 whole float32 port: not measured
+``GOLDEN_FRAME_ATOL``    ``1e-12``          1 (frames, ``W``)    not measured
+``GOLDEN_PROXY_TOL``     ``1e-10``          view units, rel.     not measured
+``STAGE_RTOL``           ``1e-12``          relative             not measured
+``PLANE_RTOL``           ``1e-9``           relative             not measured (the check adds 64 ulp
+                                                                 of the depth's own dtype)
+=======================  =================  ===================  ====================================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "HULL_TOL", "GRID_EPS", "CROSSING_RATE_MIN", "EXIT_DISTANCE_MIN", "LATTICE_MERGE", "CLIP_EPS",
+    "NARROW_INTERVAL", "NARROW_SIN", "LEVEL_RUN_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
+    "FOCAL_RANGE", "ASPECT_LIMIT", "ORTHO_PIXEL_RANGE", "UP_PARALLEL",
+    "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
+    "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
+    "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
+    "AO_ATOL", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL", "PLANE_RTOL",
+]
+
+# -- sampling and geometry (both implementations) ---------------------------------------
+
+#: Slack of the hull test ``1/2 <= u <= W - 1/2`` and of edge snapping (px): rounding of
+#: rotated sweep and march coordinates (``cos(3 pi / 2) = -1.8e-16``) must not push an
+#: edge sample out of the hull or into the wrong triangle.
+HULL_TOL = 1e-9
+
+#: Slack of the sweep grid's extent (px): a buffer corner that rounds to just past an
+#: integer coordinate adds no line or step, so axis-aligned grids sit on pixel centres.
+GRID_EPS = 1e-9
+
+#: Edge crossings per pixel below which a family of edges (columns, rows, diagonals) is not
+#: crossed by the dense march: the march runs along it (the known-answer oracle: a screen
+#: direction component below it does not move along that axis).
+CROSSING_RATE_MIN = 1e-12
+
+#: Distance (px) from the receiver within which a slice of the known-answer oracle
+#: (:mod:`ssffao.testing.known`) leaves the hull of pixel centres: it sees no occluder.
+EXIT_DISTANCE_MIN = 1e-12
+
+#: Distance (px) within which two edge crossings of the dense march are one lattice point
+#: (a column, a row and a diagonal through one pixel centre), kept once.
+LATTICE_MERGE = 1e-9
+
+#: A far-field clip closer than this fraction of the segment ``QS`` to either of its ends
+#: is no clip (the moved end point would coincide with an end to rounding).
+CLIP_EPS = 1e-9
+
+#: Raised intervals narrower than this (rad) get one quadrature node, and their angle
+#: comes from the arcsine series (error below 1e-12) instead of ``atan2``.
+NARROW_INTERVAL = 0.05
+
+#: ``sin(NARROW_INTERVAL)``: the narrow test on the interval's sine, without an angle.
+NARROW_SIN = float(np.sin(NARROW_INTERVAL))
+
+#: Distance (bins) from the closed-form level-rise threshold within which the fast
+#: schedule lets the rule itself decide (the closed form rounds; the rule is exact).
+LEVEL_RUN_TIE = 1e-6
+
+#: Normals from depth: a forward and a backward difference within this relative distance
+#: of each other are a ramp, and the central difference is used.
+TIE_RTOL = 1e-9
+
+#: A normal bent into view shorter than this (it pointed straight away from the viewer)
+#: is replaced by the view vector.
+BENT_NORMAL_MIN = 1e-12
+
+# -- input limits -----------------------------------------------------------------------
+
+#: Focal lengths (px) a perspective camera may have: below 1e-6 the rays of a buffer's
+#: pixels are 1e6 wide per pixel (squared, they leave float64 for buffers of any size),
+#: above 1e12 the field of view is below 1e-9 radians per thousand pixels (use an
+#: orthographic camera).
+FOCAL_RANGE = (1e-6, 1e12)
+
+#: ``fx / fy`` (``sx / sy``) must lie within this factor of 1: beyond it one screen axis
+#: carries no geometry to float64.
+ASPECT_LIMIT = 1e3
+
+#: An orthographic pixel may be at most this many times larger or smaller than the scene's
+#: median depth (beyond it the scene is flat, or a needle, to float64).
+ORTHO_PIXEL_RANGE = 1e12
+
+#: ``look_at``: an up vector whose cross product with the (unit) viewing direction is
+#: shorter than this is parallel to it, and gives no camera frame.
+UP_PARALLEL = 1e-9
+
+# -- user falloff tables ----------------------------------------------------------------
+
+#: A user falloff's ``|F(0) - 1|`` may be at most this (it is read from a table of calls).
+FALLOFF_ONE_TOL = 1e-6
+
+#: A user falloff's values may lie this far outside ``[0, 1]`` (rounding of the function).
+FALLOFF_RANGE_SLACK = 1e-12
+
+#: A user falloff may rise by this much between neighbouring table nodes and still count
+#: as non-increasing (rounding of the function).
+FALLOFF_RISE_SLACK = 1e-9
+
+#: Floor of a denominator that may be 0 where the quotient is discarded or replaced
+#: anyway: it only keeps the division quiet.
+DIVISION_FLOOR = 1e-300
+
+# -- files ------------------------------------------------------------------------------
+
+#: AO visibility this far outside ``[0, 1]`` is accepted (and clipped) when written.
+AO_SLACK = 1e-6
+
+#: A camera JSON's rotation must have ``R R^T = I`` to this absolute tolerance (it admits
+#: matrices written with float32 precision).
+RIGID_ATOL = 1e-5
+
+#: Writing a camera JSON with a projection matrix: the camera the matrix gives must equal
+#: the camera written to this relative and absolute tolerance, per parameter.
+CAMERA_MATCH_TOL = 1e-9
+
+# -- ray-traced ground truth ------------------------------------------------------------
+
+#: Ray origins sit this fraction of their distance toward the camera along each view ray
+#: (a receiver's own triangle must not occlude it at Embree's single precision).
+ORIGIN_OFFSET = 1e-4
+
+#: The inside test probes at this fraction of a pixel's footprint along each ray.
+INSIDE_PROBE = 0.05
+
+# -- procedural scenes ------------------------------------------------------------------
+
+#: Triangles of smaller area (scene units squared) are dropped as degenerate.
+DEGENERATE_AREA = 1e-12
+
+#: The canyon's wall points are those strictly between rim and floor, with this slack
+#: (scene units) for the rounding of the profile's coordinates.
+WALL_SLACK = 1e-9
+
+#: A shared scene's ground plane lies this fraction of the model's size below its lowest
+#: point: the model rests on it without z-fighting.
+GROUND_OFFSET = 1e-4
+
+# -- agreement (test kit, golden vectors) -----------------------------------------------
+
+#: Absolute AO tolerance of an implementation against the NumPy reference (the fast path
+#: agrees to rounding; it is also the default of the invariance checks).
+AO_ATOL = 1e-9
+
+#: Golden vectors: frames and slice weights, absolute (unit vectors, angles in radians).
+GOLDEN_FRAME_ATOL = 1e-12
+
+#: Golden vectors: proxy points, supports and sums, absolute (view units) and relative.
+GOLDEN_PROXY_TOL = 1e-10
+
+#: Stage checks of the test kit (proxy, running sums, sector averages, slice weights):
+#: relative to the largest value of the stage.
+STAGE_RTOL = 1e-12
+
+#: A G-buffer is a plane when its points lie within this relative distance of their
+#: best-fit plane.
+PLANE_RTOL = 1e-9
