@@ -18,7 +18,8 @@ Everything in one process and one run, so that the ratios hold on a noisy machin
    the warm kernel cache (imports, load, compute, write), and its peak resident memory.
 7. ``--baseline DIR``: a git worktree of an earlier commit (the one a speed-up is measured
    against), timed in a child process in the same run (ours and mipmap, full and
-   far-only), so that every ratio is between two runs on one machine at one time.
+   far-only), so that every ratio is between two runs on one machine at one time. The
+   child is ``benchmarks/_baseline.py``'s, which ``baseline_ab.py`` uses too.
 8. Far field alone, the skips on and off, the linear falloff, the radius at R/4 and 4R,
    and the two-thread ceiling of the machine (a trivially parallel kernel).
 9. ``--memory-sizes``: peak resident memory and time of one frame per size, each in a
@@ -47,6 +48,8 @@ from ssffao.fast.combine import ambient_obscurance as fast_ao
 from ssffao.gbuffer import save_gbuffer
 from ssffao.settings import Settings
 
+from _baseline import VMHWM_MB, Case, commit_of, time_tree  # benchmarks/, the script's folder
+
 ROOT = Path(__file__).resolve().parents[1]
 
 _CHILD = r"""
@@ -64,32 +67,8 @@ print(json.dumps(dict(imports=t1 - t0, first=t3 - t2, second=t4 - t3)))
 """
 
 
-_BASE_CHILD = r"""
-import sys, time, json, statistics
-from ssffao.gbuffer import load_gbuffer
-from ssffao.settings import Settings
-from ssffao.fast.combine import ambient_obscurance
-import ssffao
-g = load_gbuffer(sys.argv[1]); r = float(sys.argv[2]); reps = int(sys.argv[3])
-out = {"_module": ssffao.__file__}
-for name, kw, m in [("ours N=16", {}, "ssffao"), ("ours N=16 far-only", dict(far_only=True), "ssffao"),
-                    ("mipmap N=16", {}, "mipmap"), ("mipmap N=16 far-only", dict(far_only=True), "mipmap")]:
-    s = Settings(radius=r, directions=16, **kw)
-    ambient_obscurance(g, s, method=m)
-    ts = []
-    for _ in range(reps if name == "ours N=16" else 1):
-        t = time.perf_counter(); res = ambient_obscurance(g, s, method=m); ts.append(time.perf_counter() - t)
-    out[name] = dict(median_s=statistics.median(ts), runs_s=ts, mean_a=float(res.obscurance.mean()))
-    if name == "ours N=16":
-        import numpy as np
-        np.save(sys.argv[4], res.obscurance)
-    print(name, ts, file=sys.stderr, flush=True)
-print(json.dumps(out))
-"""
-
 # peak resident memory is read as VmHWM of the process itself (ru_maxrss of a child
 # process on Linux starts from its parent's at fork and would report the benchmark's own)
-_HWM = "int(open('/proc/self/status').read().split('VmHWM:')[1].split()[0]) / 1024"
 _RSS_CHILD = r"""
 import atexit, json, sys, time
 t = time.perf_counter()
@@ -99,7 +78,7 @@ atexit.register(_report)
 sys.argv = ["ssffao"] + sys.argv[1:]
 from ssffao.cli import main
 main()
-""".replace("HWM", _HWM)
+""".replace("HWM", VMHWM_MB)
 
 _SIZE_CHILD = r"""
 import sys, time, json
@@ -115,7 +94,7 @@ loaded = hwm()
 t = time.perf_counter(); ambient_obscurance(g, Settings(radius=g.radius)); dt = time.perf_counter() - t
 peak = hwm()
 print(json.dumps(dict(size=[w, h], import_mb=base, loaded_mb=loaded, peak_mb=peak, first_call_s=dt)))
-""".replace("HWM", _HWM)
+""".replace("HWM", VMHWM_MB)
 
 @numba.njit(parallel=True)
 def _spin(n):
@@ -160,6 +139,28 @@ def _child(gpath, radius, cache_dir):
     out = subprocess.run([sys.executable, "-c", _CHILD, str(gpath), repr(radius)], env=env,
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def baseline_cases(repeats: int) -> list:
+    """What ``--baseline`` times in the earlier tree: ours and mipmap N=16, full and
+    far-only (ours N=16 ``repeats`` times, the others once)."""
+    return [Case("ours N=16", {"directions": 16}, "ssffao", repeats),
+            Case("ours N=16 far-only", {"directions": 16, "far_only": True}, "ssffao"),
+            Case("mipmap N=16", {"directions": 16}, "mipmap"),
+            Case("mipmap N=16 far-only", {"directions": 16, "far_only": True}, "mipmap")]
+
+
+def baseline_result(tree, gpath, radius, now_ao, tmp, *, repeats: int, cache_dir) -> dict:
+    """The earlier tree's times on the frame at ``gpath`` (a child process of
+    :func:`_baseline.time_tree`) and how far its ours N=16 A is from ``now_ao``."""
+    ao_path = Path(tmp) / "base_ao.npy"
+    out = time_tree(tree, gpath, radius, baseline_cases(repeats), cache_dir=cache_dir,
+                    save_ao={"ours N=16": ao_path})
+    then = np.load(ao_path)
+    return dict(commit=commit_of(tree), methods=out["cases"],
+                ao_maxdiff=float(np.max(np.abs(now_ao - then))),
+                ao_meandiff=float(np.mean(np.abs(now_ao - then))),
+                peak_rss_mb=out["peak_rss_mb"])
 
 
 def _timed(g, s, method="ssffao"):
@@ -293,26 +294,11 @@ def main(argv=None):
 
         # 7. the starting commit, same machine, same run
         if args.baseline:
-            bdir = Path(args.baseline).resolve()
-            cache = Path(args.baseline_cache or Path(tmp) / "numba-base")
-            env = dict(os.environ, PYTHONPATH=str(bdir), NUMBA_CACHE_DIR=str(cache),
-                       SSFFAO_KERNEL_CACHE=str(cache))
-            ao_path = Path(tmp) / "base_ao.npy"
-            rev = subprocess.run(["git", "-C", str(bdir), "rev-parse", "--short", "HEAD"],
-                                 capture_output=True, text=True).stdout.strip()
-            out = subprocess.run([sys.executable, "-c", _BASE_CHILD, str(gpath), repr(g.radius),
-                                  str(max(2, args.repeats - 1)), str(ao_path)], env=env,
-                                 capture_output=True, text=True, check=True, cwd=str(bdir))
-            base = json.loads(out.stdout.strip().splitlines()[-1])
-            module = base.pop("_module")
-            if not Path(module).resolve().is_relative_to(bdir):
-                raise RuntimeError(f"the baseline child imported {module}, not {bdir}")
-            now = fast_ao(g, s16).obscurance
-            then = np.load(ao_path)
-            res["baseline"] = dict(commit=rev, methods=base,
-                                   ao_maxdiff=float(np.max(np.abs(now - then))),
-                                   ao_meandiff=float(np.mean(np.abs(now - then))))
-            log(f"  baseline {rev}: {base}")
+            res["baseline"] = baseline_result(
+                args.baseline, gpath, g.radius, fast_ao(g, s16).obscurance, tmp,
+                repeats=max(2, args.repeats - 1),
+                cache_dir=args.baseline_cache or Path(tmp) / "numba-base")
+            log(f"  baseline {res['baseline']['commit']}: {res['baseline']['methods']}")
 
     # 5. the NumPy reference, once (at --reference-size: at 720p it takes many minutes)
     if not args.no_reference:
