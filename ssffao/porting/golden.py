@@ -74,8 +74,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..constants import AO_ATOL, GOLDEN_FRAME_ATOL, GOLDEN_PROXY_TOL
 from ..camera import OrthographicCamera, PerspectiveCamera, camera_from_dict
+from ..constants import AO_ATOL, GOLDEN_FRAME_ATOL, GOLDEN_PROXY_TOL
 from ..gbuffer import GBuffer, unit_scale
 from ..settings import Settings
 
