@@ -187,10 +187,10 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
     half-direction the block goes through the phases -- frames, near field, far field --
     with its state in a small record array, as a GPU would keep it in registers."""
     n = order.shape[0]
-    nblk = (n + _BLOCK - 1) // _BLOCK
+    n_blocks = (n + _BLOCK - 1) // _BLOCK
     near_field = mc.method == M_DENSE or not mc.far_only
-    for blk in numba.prange(nblk):
-        lo = blk * _BLOCK
+    for block in numba.prange(n_blocks):
+        lo = block * _BLOCK
         hi = min(n, lo + _BLOCK)
         st = np.empty(hi - lo, STATE)
         counters = np.zeros(stats.shape[1], np.int64)
@@ -214,25 +214,25 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
             out_total[i] += weights[i] * total[j]
             out_far[i] += weights[i] * far[j]
         for c in range(stats.shape[1]):
-            stats[blk, c] += counters[c]
+            stats[block, c] += counters[c]
 
 
 @numba.njit(**JIT)
-def _line_order(cam_sa, cam_ca, rows, cols, line0, n_lines, order, line_of):
+def _line_order(sin_k, cos_k, rows, cols, line0, n_lines, order, line_of):
     """Receivers sorted by sweep line (counting sort, stable: raster order within a line)."""
     n = rows.shape[0]
     counts = np.zeros(n_lines + 1, np.int64)
     for i in range(n):
         u, v = cols[i] + 0.5, rows[i] + 0.5
-        ln = int(math.floor(-u * cam_sa + v * cam_ca)) - line0
-        line_of[i] = ln
-        counts[ln + 1] += 1
-    for ln in range(n_lines):
-        counts[ln + 1] += counts[ln]
+        line = int(math.floor(-u * sin_k + v * cos_k)) - line0
+        line_of[i] = line
+        counts[line + 1] += 1
+    for line in range(n_lines):
+        counts[line + 1] += counts[line]
     for i in range(n):
-        ln = line_of[i]
-        order[counts[ln]] = i
-        counts[ln] += 1
+        line = line_of[i]
+        order[counts[line]] = i
+        counts[line] += 1
 
 
 def _line_q(camera, alpha, grid):
@@ -302,8 +302,8 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     weights = np.empty(n_rec)
     order = np.empty(n_rec, np.int64)
     line_of = np.empty(n_rec, np.int64)
-    nblk = (n_rec + _BLOCK - 1) // _BLOCK
-    stats = np.zeros((max(nblk, 1), len(_STATS)), np.int64)
+    n_blocks = (n_rec + _BLOCK - 1) // _BLOCK
+    stats = np.zeros((max(n_blocks, 1), len(_STATS)), np.int64)
     steps_built = steps_total = 0
     levels_built = levels_all if method == "ssffao" else 0
     clock["setup"] += time.perf_counter() - t0

@@ -34,16 +34,18 @@ PyramidC = namedtuple("PyramidC", [
 
 def pack_pyramid(pyramid):
     """``(PyramidC, arrays)`` of the pyramid of :func:`depth_pyramid`."""
-    shapes = np.array([lv[0].shape for lv in pyramid], np.int64)
+    shapes = np.array([level[0].shape for level in pyramid], np.int64)
     sizes = shapes[:, 0] * shapes[:, 1]
-    off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    values = np.ascontiguousarray(np.concatenate([lv[0].ravel() for lv in pyramid]), np.float64)
-    valid = np.ascontiguousarray(np.concatenate([lv[1].ravel() for lv in pyramid]), bool)
-    hs = np.ascontiguousarray(shapes[:, 0])
-    ws = np.ascontiguousarray(shapes[:, 1])
-    return (PyramidC(address(values, np.float64), address(valid, bool), address(off, np.int64),
-                     address(hs, np.int64), address(ws, np.int64), len(pyramid)),
-            (values, valid, off, hs, ws))
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    values = np.ascontiguousarray(np.concatenate([level[0].ravel() for level in pyramid]),
+                                  np.float64)
+    valid = np.ascontiguousarray(np.concatenate([level[1].ravel() for level in pyramid]), bool)
+    heights = np.ascontiguousarray(shapes[:, 0])
+    widths = np.ascontiguousarray(shapes[:, 1])
+    return (PyramidC(address(values, np.float64), address(valid, bool),
+                     address(offsets, np.int64), address(heights, np.int64),
+                     address(widths, np.int64), len(pyramid)),
+            (values, valid, offsets, heights, widths))
 
 
 def empty_pyramid():
@@ -100,9 +102,9 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
     wide = 0
     while True:
         run = level_run(idx, size, sigma, s_p, mc.ratio) if level + 1 < mc.n_levels else 1 << 62
-        m = int(round(math.log2(size)))
-        if m > n_mips - 1:
-            m = n_mips - 1
+        texel_level = int(round(math.log2(size)))         # the pyramid level of this bin size
+        if texel_level > n_mips - 1:
+            texel_level = n_mips - 1
         for j in range(run):
             s_c = idx * size + sigma * size / 2.0             # the bin centre
             t = sigma * (s_c - s_p)                            # ... its distance ahead
@@ -111,7 +113,7 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
             if not on_hull(u, v, h, w):
                 return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0
             if mip:
-                d = sample_pyramid(pyr, m, u, v)
+                d = sample_pyramid(pyr, texel_level, u, v)
             else:
                 d = sample_sheet(sh, u, v)
             n += 1
@@ -124,12 +126,12 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
                 wa, wb = sample_a - pa, sample_b - pb
                 wv, wt = wa * va + wb * vb, wa * ta + wb * tb
                 if above_horizon(wv, wt, hc, hs):
-                    di, hc, hs, wd = raise_interval(fr, hc, hs, sample_a, sample_b, wv, wt,
-                                                    kind, qa, qb, False, 0.0, 0.0, persp,
-                                                    mc.endpoint, fo, mc.levels)
-                    d_int += di
+                    d_raise, hc, hs, wide_raise = raise_interval(
+                        fr, hc, hs, sample_a, sample_b, wv, wt, kind, qa, qb, False, 0.0, 0.0,
+                        persp, mc.endpoint, fo, mc.levels)
+                    d_int += d_raise
                     raises += 1
-                    wide += wd
+                    wide += wide_raise
                 qa, qb, kind = sample_a, sample_b, PREV_POINT
             else:
                 kind = PREV_SKIRT

@@ -56,145 +56,149 @@ def line_ray(cam, thx, thy, ca, sa, li):
 
 
 @numba.njit(**JIT)
-def _end_point(mp, mm, sb, cb):
+def _end_point(m_plus, m_minus, sin_beta, cos_beta):
     """Two views: where the support lines ``a sin(beta) - b cos(beta) = m+`` and
     ``-a sin(beta) - b cos(beta) = m-`` meet."""
-    return (mp - mm) / (2 * sb), -(mp + mm) / (2 * cb)
+    return (m_plus - m_minus) / (2 * sin_beta), -(m_plus + m_minus) / (2 * cos_beta)
 
 
 @numba.njit(**INLINE)
-def lod_step(points, valid, support, i, fo_, fn, co, cn, shift, views):
-    """Line ``i``'s coarser level: bin ``co + k`` is the highest (one view) or the union of
-    the supports (two views) of fine bins ``fo_ + 2k - shift`` and ``fo_ + 2k + 1 - shift``
-    (``shift = k0_fine - 2 k0_coarse``, 0 or 1) that exist and hold data. The coarse bins
-    must start empty (invalid, support ``-inf``); two views' end points are formed after."""
-    for k in range(cn):
+def lod_step(points, valid, support, i, fine_off, fine_n, coarse_off, coarse_n, shift, views):
+    """Line ``i``'s coarser level: bin ``coarse_off + k`` is the highest (one view) or the
+    union of the supports (two views) of fine bins ``fine_off + 2k - shift`` and
+    ``fine_off + 2k + 1 - shift`` (``shift = k0_fine - 2 k0_coarse``, 0 or 1) that exist
+    and hold data (``fine_n`` fine and ``coarse_n`` coarse bins). The coarse bins must start
+    empty (invalid, support ``-inf``); two views' end points are formed after."""
+    for k in range(coarse_n):
+        dst = coarse_off + k
         for c in range(2):
-            f = 2 * k + c - shift
-            if f < 0 or f >= fn or not valid[i, fo_ + f]:
+            fine = 2 * k + c - shift
+            src = fine_off + fine
+            if fine < 0 or fine >= fine_n or not valid[i, src]:
                 continue
             if views == 1:
-                if (not valid[i, co + k]) or points[i, fo_ + f, 1] < points[i, co + k, 1]:
-                    points[i, co + k, 0] = points[i, fo_ + f, 0]
-                    points[i, co + k, 1] = points[i, fo_ + f, 1]
+                if (not valid[i, dst]) or points[i, src, 1] < points[i, dst, 1]:
+                    points[i, dst, 0] = points[i, src, 0]
+                    points[i, dst, 1] = points[i, src, 1]
             else:
-                support[i, co + k, 0] = max(support[i, co + k, 0], support[i, fo_ + f, 0])
-                support[i, co + k, 1] = max(support[i, co + k, 1], support[i, fo_ + f, 1])
-            valid[i, co + k] = True
+                support[i, dst, 0] = max(support[i, dst, 0], support[i, src, 0])
+                support[i, dst, 1] = max(support[i, dst, 1], support[i, src, 1])
+            valid[i, dst] = True
 
 
 @numba.njit(**PARALLEL)
-def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, lev_off,
-                 lev_nb, lev_k0, points, valid, support):
+def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, level_off,
+                 level_nb, level_k0, points, valid, support):
     """Per sweep line: level-0 bins from the sheet samples of steps ``m_lo .. m_hi - 1``,
-    then every coarser level from its finer one. ``points[i, lev_off[l] + k]``."""
-    nl = points.shape[0]
-    n_lev = lev_off.shape[0]
+    then every coarser level from its finer one. ``points[i, level_off[l] + k]``."""
+    n_lines = points.shape[0]
+    level_count = level_off.shape[0]
     ca, sa = math.cos(alpha), math.sin(alpha)
     thx, thy, tlen = t_axis_jit(cam, alpha)
-    sb, cb = math.sin(tilt), math.cos(tilt)
-    k0 = lev_k0[0]
-    for i in numba.prange(nl):
+    sin_beta, cos_beta = math.sin(tilt), math.cos(tilt)
+    k0 = level_k0[0]
+    for i in numba.prange(n_lines):
         li = line0 + i + 0.5
         rho0, kappa = line_ray(cam, thx, thy, ca, sa, li)
-        for kb in range(points.shape[1]):
-            valid[i, kb] = False
-            points[i, kb, 0] = 0.0
-            points[i, kb, 1] = 0.0
+        for col in range(points.shape[1]):
+            valid[i, col] = False
+            points[i, col, 0] = 0.0
+            points[i, col, 1] = 0.0
             if views == 2:
-                support[i, kb, 0] = -math.inf
-                support[i, kb, 1] = -math.inf
+                support[i, col, 0] = -math.inf
+                support[i, col, 1] = -math.inf
         lo = max(m0, m_lo[i])
         hi = min(m_end, m_hi[i])
         if lo < hi:
-            kb = lo // b0 - k0
-            rem = lo - (lo // b0) * b0
+            col = lo // b0 - k0
+            step_in_bin = lo - (lo // b0) * b0
             for m in range(lo, hi):
                 s = m + 0.5
                 d = sample_sheet(sh, s * ca - li * sa, s * sa + li * ca)
                 if d < math.inf:
                     rho = rho0 + s * tlen
                     if cam.persp:
-                        pa, pb = d * rho, d * kappa
+                        a, b = d * rho, d * kappa
                     else:
-                        pa, pb = rho, d
+                        a, b = rho, d
                     if views == 1:
-                        if (not valid[i, kb]) or pb < points[i, kb, 1]:
-                            points[i, kb, 0] = pa
-                            points[i, kb, 1] = pb
+                        if (not valid[i, col]) or b < points[i, col, 1]:
+                            points[i, col, 0] = a
+                            points[i, col, 1] = b
                     else:
-                        pp = pa * sb - pb * cb
-                        pm = -pa * sb - pb * cb
-                        if pp > support[i, kb, 0]:
-                            support[i, kb, 0] = pp
-                        if pm > support[i, kb, 1]:
-                            support[i, kb, 1] = pm
-                    valid[i, kb] = True
-                rem += 1
-                if rem == b0:
-                    rem = 0
-                    kb += 1
-        for lv in range(1, n_lev):
-            lod_step(points, valid, support, i, lev_off[lv - 1], lev_nb[lv - 1], lev_off[lv],
-                     lev_nb[lv], lev_k0[lv - 1] - 2 * lev_k0[lv], views)
+                        m_plus = a * sin_beta - b * cos_beta
+                        m_minus = -a * sin_beta - b * cos_beta
+                        if m_plus > support[i, col, 0]:
+                            support[i, col, 0] = m_plus
+                        if m_minus > support[i, col, 1]:
+                            support[i, col, 1] = m_minus
+                    valid[i, col] = True
+                step_in_bin += 1
+                if step_in_bin == b0:
+                    step_in_bin = 0
+                    col += 1
+        for level in range(1, level_count):
+            lod_step(points, valid, support, i, level_off[level - 1], level_nb[level - 1],
+                     level_off[level], level_nb[level], level_k0[level - 1] - 2 * level_k0[level],
+                     views)
         if views == 2:
-            for kb in range(points.shape[1]):
-                if valid[i, kb]:
-                    points[i, kb, 0], points[i, kb, 1] = _end_point(support[i, kb, 0],
-                                                                    support[i, kb, 1], sb, cb)
+            for col in range(points.shape[1]):
+                if valid[i, col]:
+                    points[i, col, 0], points[i, col, 1] = _end_point(
+                        support[i, col, 0], support[i, col, 1], sin_beta, cos_beta)
                 else:
-                    support[i, kb, 0] = 0.0
-                    support[i, kb, 1] = 0.0
+                    support[i, col, 0] = 0.0
+                    support[i, col, 1] = 0.0
 
 
 @numba.njit(**PARALLEL)
-def _running_sums(points, valid, lev_off, lev_nb, data_off, data):
-    """Row ``data_off[l] + k * (nl + 1) + i`` of ``data`` = ``(sum a, sum b, count)`` over
-    lines ``< i`` of bin ``k`` of level ``l``, and in its last column the largest half-width
+def _running_sums(points, valid, level_off, level_nb, data_off, data):
+    """Row ``data_off[l] + k * (n_lines + 1) + i`` of ``data`` = ``(sum a, sum b, count)``
+    over lines ``< i`` of bin ``k`` of level ``l``, and in its last column the largest half-width
     ``h`` for which lines ``i - h .. i + h`` all have data (``-1``: line ``i`` has none)."""
-    nl = points.shape[0]
+    n_lines = points.shape[0]
     total = points.shape[1]
     for col in numba.prange(total):
-        lv = 0
-        while lv + 1 < lev_off.shape[0] and lev_off[lv + 1] <= col:
-            lv += 1
-        k = col - lev_off[lv]
-        nb = 1                          # rows of one column are consecutive
-        base = data_off[lv] + k * (nl + 1)
+        level = 0
+        while level + 1 < level_off.shape[0] and level_off[level + 1] <= col:
+            level += 1
+        k = col - level_off[level]
+        stride = 1                      # rows of one column are consecutive
+        base = data_off[level] + k * (n_lines + 1)
         sum_a = 0.0
         sum_b = 0.0
-        cnt = 0.0
+        count = 0.0
         data[base, 0] = 0.0
         data[base, 1] = 0.0
         data[base, 2] = 0.0
         run = 0.0                       # valid lines ending at line i (from below)
-        for i in range(nl):
-            r = base + i * nb
+        for i in range(n_lines):
+            r = base + i * stride
             if valid[i, col]:
                 sum_a += points[i, col, 0]
                 sum_b += points[i, col, 1]
-                cnt += 1.0
+                count += 1.0
                 run += 1.0
             else:
                 run = 0.0
             data[r, 3] = run
-            r1 = r + nb
-            data[r1, 0] = sum_a
-            data[r1, 1] = sum_b
-            data[r1, 2] = cnt
-        data[base + nl * nb, 3] = -1.0
+            r_next = r + stride
+            data[r_next, 0] = sum_a
+            data[r_next, 1] = sum_b
+            data[r_next, 2] = count
+        data[base + n_lines * stride, 3] = -1.0
         run = 0.0                       # ... and from above: h = min(below, above) - 1
-        for i in range(nl - 1, -1, -1):
-            r = base + i * nb
+        for i in range(n_lines - 1, -1, -1):
+            r = base + i * stride
             run = run + 1.0 if valid[i, col] else 0.0
             data[r, 3] = min(data[r, 3], run) - 1.0
 
 
-def _level_layout(grid: SweepGrid, b0: int, levels: int):
+def _level_layout(grid: SweepGrid, b0: int, level_count: int):
     """``(off, nb, k0)`` of each level's bins within a line's flat bin array."""
     k0 = [grid.m0 // b0]
     nb = [(grid.m0 + grid.n_steps - 1) // b0 - k0[0] + 1]
-    for _ in range(1, levels):
+    for _ in range(1, level_count):
         k = k0[-1] // 2
         nb.append((k0[-1] + nb[-1] - 1) // 2 - k + 1)
         k0.append(k)
@@ -203,12 +207,12 @@ def _level_layout(grid: SweepGrid, b0: int, levels: int):
     return off, nb, np.array(k0, np.int64)
 
 
-def _build(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: int, m_range,
+def _build(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, level_count: int, m_range,
            q=None):
     cam = camera_constants(gbuffer.camera)
     if q is None:
         q = sheet_param(gbuffer.depth, cam.persp)
-    off, nb, k0 = _level_layout(grid, settings.b0, levels)
+    off, nb, k0 = _level_layout(grid, settings.b0, level_count)
     total = int(nb.sum())
     points = np.empty((grid.n_lines, total, 2))
     valid = np.empty((grid.n_lines, total), bool)
@@ -295,11 +299,11 @@ def sector_sums(data, base, nb, nl, line, k, h):
     lo = 4 * (row - h)
     hi = 4 * (row + h + 1)
     if line - h < 0 or line + h >= nl or load_f64(data, hi + 2) - load_f64(data, lo + 2) != 2 * h + 1:
-        hh = int(load_f64(data, 4 * row + 3))
-        if hh < 0:
+        h_full = int(load_f64(data, 4 * row + 3))
+        if h_full < 0:
             return 0.0, 0.0, 0
-        if hh < h:
-            h = hh
+        if h_full < h:
+            h = h_full
         lo = 4 * (row - h)
         hi = 4 * (row + h + 1)
     return (load_f64(data, hi) - load_f64(data, lo),

@@ -48,12 +48,12 @@ def _needed_tan(pa, pb, rho0, kappa, reach):
     r2 = reach * reach
     if not r2 < p2:
         return math.inf
-    tg = reach / math.sqrt(p2 - r2)
-    tp = rho0 / kappa
-    den = 1.0 - tp * tg
+    tan_gamma = reach / math.sqrt(p2 - r2)
+    tan_phi = rho0 / kappa
+    den = 1.0 - tan_phi * tan_gamma
     if not den > 0.0:
         return math.inf
-    return (tp + tg) / den
+    return (tan_phi + tan_gamma) / den
 
 
 @numba.njit(**JIT)
@@ -65,10 +65,10 @@ def reach_own(fr, rho0, kappa, tlen, persp, reach):
     pa, pb = fr[0], fr[1]
     if not persp:
         return reach / tlen
-    tn = _needed_tan(pa, pb, rho0, kappa, reach)
-    if not tn < math.inf:
+    tan_needed = _needed_tan(pa, pb, rho0, kappa, reach)
+    if not tan_needed < math.inf:
         return math.inf
-    return max((kappa * tn - rho0) / tlen, 0.0)
+    return max((kappa * tan_needed - rho0) / tlen, 0.0)
 
 
 @numba.njit(**JIT)
@@ -95,10 +95,10 @@ def reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, 
     pa, pb = fr[0], fr[1]
     lateral = abs(c_i) * (hw_scale * b0 / 4.0 + 1.0)
     if persp:
-        tn = _needed_tan(pa, pb, rho0, kappa, reach)
-        if not tn < math.inf:
+        tan_needed = _needed_tan(pa, pb, rho0, kappa, reach)
+        if not tan_needed < math.inf:
             return math.inf
-        need = kmax * tn if tn >= 0.0 else kmin * tn
+        need = kmax * tan_needed if tan_needed >= 0.0 else kmin * tan_needed
     else:
         need = rho0 + reach
     return max((need - rho0 + lateral) / slope, 0.0)
@@ -134,12 +134,12 @@ def _sky_ranges(finite, ca, sa, line0, n_lines, m0, m_end, lo, hi):
             base = int(math.floor(li)) - line0
             m = int(math.floor(s))
             for off in range(-1, 2):
-                ln = base + off
-                if 0 <= ln < n_lines:
-                    if m - 1 < lo[ln]:
-                        lo[ln] = m - 1
-                    if m + 2 > hi[ln]:
-                        hi[ln] = m + 2
+                line = base + off
+                if 0 <= line < n_lines:
+                    if m - 1 < lo[line]:
+                        lo[line] = m - 1
+                    if m + 2 > hi[line]:
+                        hi[line] = m + 2
     for i in range(n_lines):
         if lo[i] < m0:
             lo[i] = m0
@@ -169,14 +169,14 @@ def _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k, line0,
     for i in numba.prange(rows.shape[0]):
         u, v = cols[i] + 0.5, rows[i] + 0.5
         best = 0.0
-        for sg in (1.0, -1.0):
-            rho0, kappa, fr = receiver_frame(cam, sg * thx, sg * thy, u, v, ds[i], nrm[i, 0],
-                                             nrm[i, 1], nrm[i, 2])
-            ln = line_of[i]
+        for sense in (1.0, -1.0):
+            rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v, ds[i],
+                                             nrm[i, 0], nrm[i, 1], nrm[i, 2])
+            line = line_of[i]
             s_p = u * ca_k + v * sa_k
-            r_end = (s_hi - s_p) if sg > 0 else (s_p - s_lo)
+            r_end = (s_hi - s_p) if sense > 0 else (s_p - s_lo)
             hmax = half_width(r_end + b0, hw_scale) + 1
-            kmin, kmax = kappa_range(q_first, q_step, ln - hmax, ln + hmax, n_lines)
+            kmin, kmax = kappa_range(q_first, q_step, line - hmax, line + hmax, n_lines)
             r = reach_window(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope, hw_scale,
                              b0, kmin, kmax)
             best = max(best, r)

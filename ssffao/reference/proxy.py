@@ -163,9 +163,10 @@ class ProxyLevel:
 
 
 def _support_point(support, tilt):
-    sb, cb = math.sin(tilt), math.cos(tilt)
-    mp, mm = support[..., 0], support[..., 1]
-    return np.stack([(mp - mm) / (2 * sb), -(mp + mm) / (2 * cb)], axis=-1)
+    sin_beta, cos_beta = math.sin(tilt), math.cos(tilt)
+    m_plus, m_minus = support[..., 0], support[..., 1]
+    return np.stack([(m_plus - m_minus) / (2 * sin_beta), -(m_plus + m_minus) / (2 * cos_beta)],
+                    axis=-1)
 
 
 def proxy_bins(a, b, valid, grid: SweepGrid, b0: int, views: int = 1,
@@ -176,31 +177,31 @@ def proxy_bins(a, b, valid, grid: SweepGrid, b0: int, views: int = 1,
     Bin ``k`` holds steps ``[k b0, (k + 1) b0)``; the first is ``k0 = m0 // b0``, a floor
     division (``m0`` is negative for most orientations: C's, GLSL's or HLSL's ``/``
     truncates toward zero and would shift every bin of such a grid)."""
-    nl, ns = a.shape
+    n_lines, n_steps = a.shape
     k0 = grid.m0 // b0
-    k1 = (grid.m0 + ns - 1) // b0
-    nb = k1 - k0 + 1
+    k1 = (grid.m0 + n_steps - 1) // b0
+    n_bins = k1 - k0 + 1
     pad_front = grid.m0 - k0 * b0
-    total = nb * b0
+    total = n_bins * b0
     def padded(x, fill):
-        out = np.full((nl, total), fill, dtype=x.dtype)
-        out[:, pad_front:pad_front + ns] = x
-        return out.reshape(nl, nb, b0)
+        out = np.full((n_lines, total), fill, dtype=x.dtype)
+        out[:, pad_front:pad_front + n_steps] = x
+        return out.reshape(n_lines, n_bins, b0)
     a_, b_, v_ = padded(a, 0.0), padded(b, np.inf), padded(valid, False)
     any_valid = v_.any(axis=2)
     if views == 1:
         key = np.where(v_, b_, np.inf)
         arg = np.argmin(key, axis=2)
-        pa = np.take_along_axis(a_, arg[..., None], axis=2)[..., 0]
-        pb = np.take_along_axis(b_, arg[..., None], axis=2)[..., 0]
-        points = np.stack([pa, pb], axis=-1)
+        high_a = np.take_along_axis(a_, arg[..., None], axis=2)[..., 0]
+        high_b = np.take_along_axis(b_, arg[..., None], axis=2)[..., 0]
+        points = np.stack([high_a, high_b], axis=-1)
         points[~any_valid] = 0.0
         return ProxyLevel(0, b0, k0, points, any_valid)
     tilt = math.radians(tilt_deg)
-    sb, cb = math.sin(tilt), math.cos(tilt)
-    proj_p = np.where(v_, a_ * sb - b_ * cb, -np.inf)
-    proj_m = np.where(v_, -a_ * sb - b_ * cb, -np.inf)
-    support = np.stack([proj_p.max(axis=2), proj_m.max(axis=2)], axis=-1)
+    sin_beta, cos_beta = math.sin(tilt), math.cos(tilt)
+    m_plus = np.where(v_, a_ * sin_beta - b_ * cos_beta, -np.inf)
+    m_minus = np.where(v_, -a_ * sin_beta - b_ * cos_beta, -np.inf)
+    support = np.stack([m_plus.max(axis=2), m_minus.max(axis=2)], axis=-1)
     support[~any_valid] = 0.0
     points = _support_point(support, tilt)
     return ProxyLevel(0, b0, k0, points, any_valid, support)
@@ -210,25 +211,25 @@ def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> Proxy
     """The next coarser level: bin ``K`` is the maximum of fine bins ``2K`` and ``2K+1``."""
     k0 = fine.k0 // 2
     k1 = (fine.k0 + fine.n_bins - 1) // 2
-    nb = k1 - k0 + 1
-    nl = fine.points.shape[0]
+    n_bins_coarse = k1 - k0 + 1
+    n_lines = fine.points.shape[0]
     off = fine.k0 - 2 * k0  # 0 or 1: index of the first fine bin within the first pair
     def pairs(x, fill):
-        out = np.full((nl, 2 * nb) + x.shape[2:], fill, dtype=x.dtype)
+        out = np.full((n_lines, 2 * n_bins_coarse) + x.shape[2:], fill, dtype=x.dtype)
         out[:, off:off + fine.n_bins] = x
-        return out.reshape((nl, nb, 2) + x.shape[2:])
-    v2 = pairs(fine.valid, False)
-    valid = v2.any(axis=2)
+        return out.reshape((n_lines, n_bins_coarse, 2) + x.shape[2:])
+    valid_pairs = pairs(fine.valid, False)
+    valid = valid_pairs.any(axis=2)
     if views == 1:
-        p2 = pairs(fine.points, 0.0)
-        key = np.where(v2, p2[..., 1], np.inf)
+        point_pairs = pairs(fine.points, 0.0)
+        key = np.where(valid_pairs, point_pairs[..., 1], np.inf)
         pick = np.argmin(key, axis=2)
-        points = np.take_along_axis(p2, pick[..., None, None], axis=2)[:, :, 0]
+        points = np.take_along_axis(point_pairs, pick[..., None, None], axis=2)[:, :, 0]
         points[~valid] = 0.0
         return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid)
-    s2 = pairs(fine.support, -np.inf)
-    s2 = np.where(v2[..., None], s2, -np.inf)
-    support = s2.max(axis=2)
+    support_pairs = pairs(fine.support, -np.inf)
+    support_pairs = np.where(valid_pairs[..., None], support_pairs, -np.inf)
+    support = support_pairs.max(axis=2)
     support[~valid] = 0.0
     points = _support_point(support, math.radians(tilt_deg))
     return ProxyLevel(fine.level + 1, fine.size * 2, k0, points, valid, support)
@@ -237,10 +238,10 @@ def proxy_lod(fine: ProxyLevel, views: int = 1, tilt_deg: float = 15.0) -> Proxy
 def running_sums(level: ProxyLevel) -> ProxyLevel:
     """Attach the running sums across lines (float64) to ``level`` and return it."""
     pts = np.where(level.valid[..., None], level.points, 0.0).astype(np.float64)
-    nl, nb = level.valid.shape
-    level.sums = np.zeros((nl + 1, nb, 2))
+    n_lines, n_bins = level.valid.shape
+    level.sums = np.zeros((n_lines + 1, n_bins, 2))
     level.sums[1:] = np.cumsum(pts, axis=0)
-    level.counts = np.zeros((nl + 1, nb), np.int64)
+    level.counts = np.zeros((n_lines + 1, n_bins), np.int64)
     level.counts[1:] = np.cumsum(level.valid, axis=0)
     return level
 
@@ -253,29 +254,29 @@ def sector_average(level: ProxyLevel, line, bin_, half_width):
     no data, or the bin is outside the level)."""
     line = np.asarray(line, np.int64)
     bin_ = np.asarray(bin_, np.int64)
-    nl = level.valid.shape[0]
-    inside = (bin_ >= 0) & (bin_ < level.n_bins) & (line >= 0) & (line < nl)
-    kb = np.where(inside, bin_, 0)
-    li = np.where(inside, line, 0)
+    n_lines = level.valid.shape[0]
+    inside = (bin_ >= 0) & (bin_ < level.n_bins) & (line >= 0) & (line < n_lines)
+    bins = np.where(inside, bin_, 0)
+    lines = np.where(inside, line, 0)
 
     def full(h):
-        lo, hi = li - h, li + h + 1
-        ok = inside & (h >= 0) & (lo >= 0) & (hi <= nl)
-        lo_c, hi_c = np.clip(lo, 0, nl), np.clip(hi, 0, nl)
-        cnt = level.counts[hi_c, kb] - level.counts[lo_c, kb]
-        return ok & (cnt == 2 * h + 1)
+        lo, hi = lines - h, lines + h + 1
+        ok = inside & (h >= 0) & (lo >= 0) & (hi <= n_lines)
+        lo_c, hi_c = np.clip(lo, 0, n_lines), np.clip(hi, 0, n_lines)
+        count = level.counts[hi_c, bins] - level.counts[lo_c, bins]
+        return ok & (count == 2 * h + 1)
 
     lo = np.full(line.shape, -1, np.int64)
     hi = np.asarray(half_width, np.int64).copy()
     while np.any(lo < hi):
         mid = (lo + hi + 1) // 2
-        f = full(mid) & (lo < hi)
-        lo = np.where(f, mid, lo)
-        hi = np.where(~f & (lo < hi), mid - 1, hi)
+        fits = full(mid) & (lo < hi)
+        lo = np.where(fits, mid, lo)
+        hi = np.where(~fits & (lo < hi), mid - 1, hi)
     ok = lo >= 0
     h = np.maximum(lo, 0)
-    top, bot = np.clip(li + h + 1, 0, nl), np.clip(li - h, 0, nl)
-    pts = (level.sums[top, kb] - level.sums[bot, kb]) / (2 * h + 1)[:, None]
+    top, bot = np.clip(lines + h + 1, 0, n_lines), np.clip(lines - h, 0, n_lines)
+    pts = (level.sums[top, bins] - level.sums[bot, bins]) / (2 * h + 1)[:, None]
     return pts, ok
 
 
