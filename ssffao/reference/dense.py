@@ -105,26 +105,26 @@ def march_stencil(alpha: float, dists, kinds):
     wgt[:, 2] = np.where(lower, fy, fx)
     # samples on edges (by kind, or within HULL_TOL of one): the edge's two end points;
     # on a pixel centre (a lattice point): that vertex alone
-    xc, yr, m = np.round(x), np.round(y), np.round(x - y)
-    on_col = (kinds == EDGE_COLUMN) | (np.abs(x - xc) <= HULL_TOL)
-    on_row = (kinds == EDGE_ROW) | (np.abs(y - yr) <= HULL_TOL)
-    on_dia = (kinds == EDGE_DIAGONAL) | (np.abs(x - y - m) <= HULL_TOL)
+    col_x, row_y, diag_m = np.round(x), np.round(y), np.round(x - y)
+    on_col = (kinds == EDGE_COLUMN) | (np.abs(x - col_x) <= HULL_TOL)
+    on_row = (kinds == EDGE_ROW) | (np.abs(y - row_y) <= HULL_TOL)
+    on_dia = (kinds == EDGE_DIAGONAL) | (np.abs(x - y - diag_m) <= HULL_TOL)
     vertex = on_col & on_row
-    col = on_col & ~vertex              # x is an integer: edge (r0, xc) - (r0 + 1, xc)
-    row = on_row & ~vertex              # y is an integer: edge (yr, c0) - (yr, c0 + 1)
+    col = on_col & ~vertex              # x is an integer: edge (r0, col_x) - (r0 + 1, col_x)
+    row = on_row & ~vertex              # y is an integer: edge (row_y, c0) - (row_y, c0 + 1)
     dia = on_dia & ~on_col & ~on_row    # x - y is an integer: edge (r0, c0) - (r0+1, c0+1)
-    rd = np.floor(y)
-    fd = y - rd
+    diag_row = np.floor(y)
+    diag_frac = y - diag_row
     zero = np.zeros_like(fx)
-    for sel, (ra, ca, rb, cb, f) in (
-            (col, (r0, xc, r0 + 1, xc, fy)),
-            (row, (yr, c0, yr, c0 + 1, fx)),
-            (dia, (rd, rd + m, rd + 1, rd + m + 1, fd)),
-            (vertex, (yr, xc, yr, xc, zero))):
-        dr[sel, 0], dc[sel, 0] = ra[sel], ca[sel]
-        dr[sel, 1], dc[sel, 1] = rb[sel], cb[sel]
-        dr[sel, 2], dc[sel, 2] = ra[sel], ca[sel]
-        wgt[sel, 0], wgt[sel, 1], wgt[sel, 2] = 1 - f[sel], f[sel], 0.0
+    for sel, (row_a, col_a, row_b, col_b, frac) in (
+            (col, (r0, col_x, r0 + 1, col_x, fy)),
+            (row, (row_y, c0, row_y, c0 + 1, fx)),
+            (dia, (diag_row, diag_row + diag_m, diag_row + 1, diag_row + diag_m + 1, diag_frac)),
+            (vertex, (row_y, col_x, row_y, col_x, zero))):
+        dr[sel, 0], dc[sel, 0] = row_a[sel], col_a[sel]
+        dr[sel, 1], dc[sel, 1] = row_b[sel], col_b[sel]
+        dr[sel, 2], dc[sel, 2] = row_a[sel], col_a[sel]
+        wgt[sel, 0], wgt[sel, 1], wgt[sel, 2] = 1 - frac[sel], frac[sel], 0.0
     return dr, dc, wgt
 
 
@@ -170,9 +170,9 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
     q = sheet_param(gbuffer.depth, gbuffer.camera)
     q = np.where(np.isfinite(gbuffer.depth), q, -1.0)       # sky: q <= 0
     for i, dist in enumerate(dists):
-        uk = rec.u + dist * e[0]
-        vk = rec.v + dist * e[1]
-        on = on_hull(uk, vk, (h, w))
+        u_sample = rec.u + dist * e[0]
+        v_sample = rec.v + dist * e[1]
+        on = on_hull(u_sample, v_sample, (h, w))
         active = on & (dist < limit)
         if not active.any():
             if dist > settings.near_radius:
@@ -182,9 +182,9 @@ def dense_march(gbuffer: GBuffer, rec: Receivers, alpha: float, state: HorizonSt
         with np.errstate(divide="ignore"):
             d = np.where(valid, 1.0 / qs if persp else qs, np.inf)
         # a stencil reaching outside the buffer (its last row or column): general sampler
-        d = np.where(inside, d, sample_sheet(gbuffer.depth, gbuffer.camera, uk, vk))
+        d = np.where(inside, d, sample_sheet(gbuffer.depth, gbuffer.camera, u_sample, v_sample))
         valid = np.isfinite(d)
-        a, b = plane_coords(gbuffer.camera, alpha, uk, vk, np.where(valid, d, 1.0))
+        a, b = plane_coords(gbuffer.camera, alpha, u_sample, v_sample, np.where(valid, d, 1.0))
         horizon_update(state, np.stack([a, b], axis=-1), valid, falloff,
                        camera_perspective=gbuffer.camera.is_perspective,
                        nodes=settings.quadrature, mode=settings.falloff_distance, active=active)
