@@ -37,6 +37,9 @@ name                     value              unit                 float32 port
 ``NARROW_INTERVAL``      ``0.05``           rad                  the same (a choice of the
                                                                  quadrature, not a guard)
 ``NARROW_SIN``           ``sin(0.05)``      1                    the same, rounded to float32
+``K2_NEGLIGIBLE``        ``1e32``           1 (``(h / R)^2``)    not measured (``1e32`` itself fits
+                                                                 float32, whose largest value is
+                                                                 ``3.4e38``)
 ``LEVEL_RUN_TIE``        ``1e-6``           bins                 not measured (fast path only: any
                                                                  value above the rounding of the
                                                                  closed form gives the same schedule)
@@ -96,7 +99,7 @@ import numpy as np
 
 __all__ = [
     "HULL_TOL", "GRID_EPS", "CROSSING_RATE_MIN", "EXIT_DISTANCE_MIN", "LATTICE_MERGE", "CLIP_EPS",
-    "NARROW_INTERVAL", "NARROW_SIN", "LEVEL_RUN_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
+    "NARROW_INTERVAL", "NARROW_SIN", "K2_NEGLIGIBLE", "LEVEL_RUN_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
     "FOCAL_RANGE", "ASPECT_LIMIT", "ORTHO_PIXEL_RANGE", "UP_PARALLEL",
     "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
@@ -138,6 +141,10 @@ NARROW_INTERVAL = 0.05
 
 #: ``sin(NARROW_INTERVAL)``: the narrow test on the interval's sine, without an angle.
 NARROW_SIN = float(np.sin(NARROW_INTERVAL))
+
+#: ``k^2 = (h / R)^2`` (a segment's distance ``h`` from the receiver over the radius) beyond
+#: which a piece of the rational falloff's closed-form integral adds 0 (``F < 1e-32``).
+K2_NEGLIGIBLE = 1e32
 
 #: Distance (bins) from the closed-form level-rise threshold within which the fast
 #: schedule lets the rule itself decide (the closed form rounds; the rule is exact).

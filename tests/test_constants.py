@@ -62,8 +62,8 @@ def test_every_constant_has_a_reason():
 @pytest.mark.parametrize("module, names", [
     ("ssffao.geometry", ["HULL_TOL"]),
     ("ssffao.gbuffer", ["TIE_RTOL", "ORTHO_PIXEL_RANGE"]),
-    ("ssffao.reference.slices", ["CLIP_EPS", "NARROW_INTERVAL", "NARROW_SIN"]),
-    ("ssffao.fast.slices", ["CLIP_EPS", "NARROW_SIN"]),
+    ("ssffao.reference.slices", ["CLIP_EPS", "NARROW_INTERVAL", "NARROW_SIN", "K2_NEGLIGIBLE"]),
+    ("ssffao.fast.slices", ["CLIP_EPS", "NARROW_SIN", "K2_NEGLIGIBLE"]),
     ("ssffao.camera", ["FOCAL_RANGE", "ASPECT_LIMIT"]),
     ("ssffao.raytrace", ["ORIGIN_OFFSET", "INSIDE_PROBE"]),
     ("ssffao.testing", ["AO_ATOL"]),
