@@ -48,8 +48,9 @@ half-directions ``alpha_j = 2 pi j / N``.
 
 Tolerances (``manifest.json``, per array): receivers, grid, valid flags and counts exact;
 frames and weights ``1e-12``; proxy points, supports and sums ``1e-10`` absolute plus
-``1e-10`` relative; integrals and AO ``1e-9`` (:data:`ssffao.testing.AO_ATOL`). They are
-for a float64 port; a float32 port must measure and state its own (docs/ALGORITHM.md).
+``1e-10`` relative; integrals and AO ``1e-9`` (``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``,
+``AO_ATOL`` of :mod:`ssffao.constants`). They are for a float64 port; a float32 port must
+measure and state its own (docs/ALGORITHM.md; what is known is in the constants' table).
 
 Comparing a port
 ----------------
@@ -75,6 +76,7 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import OrthographicCamera, PerspectiveCamera, camera_from_dict
+from ..constants import AO_ATOL, GOLDEN_FRAME_ATOL, GOLDEN_PROXY_TOL
 from ..gbuffer import GBuffer, unit_scale
 from ..settings import Settings
 
@@ -252,10 +254,10 @@ def _tolerance(key):
     if key.startswith(("rec_", "grid", "proxy_k0")) or key.endswith(("_valid", "_counts")):
         return {"atol": 0.0, "rtol": 0.0}
     if key.startswith(("frame_", "weights")):
-        return {"atol": 1e-12, "rtol": 0.0}
+        return {"atol": GOLDEN_FRAME_ATOL, "rtol": 0.0}
     if key.startswith("proxy"):
-        return {"atol": 1e-10, "rtol": 1e-10}
-    return {"atol": 1e-9, "rtol": 0.0}
+        return {"atol": GOLDEN_PROXY_TOL, "rtol": GOLDEN_PROXY_TOL}
+    return {"atol": AO_ATOL, "rtol": 0.0}
 
 
 def _stage(key):

@@ -87,6 +87,7 @@ import math
 import numpy as np
 
 from ..camera import Camera
+from ..constants import CLIP_EPS, K2_NEGLIGIBLE, NARROW_INTERVAL, NARROW_SIN  # noqa: F401
 from ..falloff import RATIONAL
 
 __all__ = [
@@ -96,10 +97,6 @@ __all__ = [
 ]
 
 PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
-NARROW_INTERVAL = 0.05  # radians: raised intervals narrower than this use one node
-NARROW_SIN = float(np.sin(NARROW_INTERVAL))
-CLIP_EPS = 1e-9  # a clip closer than this to either end of the segment is no clip
-K2_NEGLIGIBLE = 1e32  # (h / R)^2 beyond which the rational falloff's integral is 0 (F < 1e-32)
 
 
 def directions(n: int) -> np.ndarray:
