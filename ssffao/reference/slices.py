@@ -575,35 +575,34 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
             def dist_wall(omega, sel):
                 return _ray_skirt_distance(p[sel], omega, q0[sel], wall[sel])
 
-            exact_segment = exact_wall = None
-            if closed_form:
-                if getattr(falloff, "code", None) != RATIONAL:
-                    raise ValueError("closed_form needs the rational falloff")
-                # the piece's occluder in the (V, t) frame: a point x (relative to P) and a
-                # direction e of its line
-                def frame(vec, sel):
-                    return np.stack([np.sum(vec * vv[sel], -1), np.sum(vec * t[sel], -1)], -1)
+            if closed_form and getattr(falloff, "code", None) != RATIONAL:
+                raise ValueError("closed_form needs the rational falloff")
 
-                def exact_segment(ua, ub, width, sel):
-                    # a segment: every ray of the piece meets it; a skirt: rays up to the
-                    # view ray's direction
-                    x = frame(np.where(point[sel, None], q0[sel], sp[sel]) - p[sel], sel)
-                    e = frame(np.where(point[sel, None], sp[sel] - q0[sel], down[sel]), sel)
-                    return _exact_on_line(ua, ub, width, c[sel], s[sel], x, e,
-                                          falloff.radius, halfline=~point[sel])
+            # the piece's occluder in the (V, t) frame: a point x (relative to P) and a
+            # direction e of its line
+            def frame(vec, sel):
+                return np.stack([np.sum(vec * vv[sel], -1), np.sum(vec * t[sel], -1)], -1)
 
-                def exact_wall(ua, ub, width, sel):
-                    x = frame(q0[sel] - p[sel], sel)
-                    e = frame(wall[sel], sel)
-                    return _exact_on_line(ua, ub, width, c[sel], s[sel], x, e,
-                                          falloff.radius, halfline=np.ones(len(x), bool))
+            def exact_segment(ua, ub, width, sel):
+                # a segment: every ray of the piece meets it; a skirt: rays up to the
+                # view ray's direction
+                x = frame(np.where(point[sel, None], q0[sel], sp[sel]) - p[sel], sel)
+                e = frame(np.where(point[sel, None], sp[sel] - q0[sel], down[sel]), sel)
+                return _exact_on_line(ua, ub, width, c[sel], s[sel], x, e,
+                                      falloff.radius, halfline=~point[sel])
+
+            def exact_wall(ua, ub, width, sel):
+                x = frame(q0[sel] - p[sel], sel)
+                e = frame(wall[sel], sel)
+                return _exact_on_line(ua, ub, width, c[sel], s[sel], x, e,
+                                      falloff.radius, halfline=np.ones(len(x), bool))
 
             w1 = _angle(_cross(us_, u_mid), np.sum(us_ * u_mid, axis=-1))
             w2 = delta - w1
             num1, den1, f1 = _piece(us_, u_mid, w1, vv, t, c, s, dist_segment, falloff, nodes,
-                                    exact_segment)
+                                    exact_segment if closed_form else None)
             num2, den2, f2 = _piece(u_mid, uh, w2, vv, t, c, s, dist_wall, falloff, nodes,
-                                    exact_wall)
+                                    exact_wall if closed_form else None)
             # where both pieces count, each one's sums become integrals (times its scale)
             both = (den1 > 0) & (den2 > 0)
             f1 = np.where(both, f1, 1.0)
