@@ -127,18 +127,20 @@ def _atan_pos(x):
 
 
 @numba.njit(**INLINE)
-def _atan2(y, x):
-    """``atan2(y, x)`` from :func:`_atan_pos` (within a few ulp of the C library's, about
-    two thirds of its time)."""
-    ax, ay = abs(x), abs(y)
-    if ax >= ay:
-        if ax == 0.0:
-            return 0.0
-        a = _atan_pos(ay / ax)
-    else:
-        a = math.pi / 2 - _atan_pos(ax / ay)
+def _atan2_upper(y, x):
+    """``atan2(y, x)`` for ``y >= 0`` from :func:`_atan_pos` (within a few ulp of the C
+    library's ``atan2``, about two thirds of its time)."""
+    if x > 0.0:
+        return _atan_pos(y / x)
     if x < 0.0:
-        a = math.pi - a
+        return math.pi - _atan_pos(y / -x)
+    return math.pi / 2 if y > 0.0 else 0.0
+
+
+@numba.njit(**INLINE)
+def _atan2(y, x):
+    """``atan2(y, x)`` of any sign, from :func:`_atan2_upper`."""
+    a = _atan2_upper(abs(y), x)
     return -a if y < 0.0 else a
 
 
@@ -159,14 +161,17 @@ def _angle(sin_p, cos_p):
     """The angle of ``(cos_p, sin_p)`` in ``[0, pi]`` (``sin_p >= 0``): by the arcsine
     series below ``NARROW_INTERVAL``, else an atan (faster than the C library's
     ``atan2``, within a few ulp of it)."""
-    if cos_p > 0.0:
-        if sin_p < NARROW_SIN:
-            s2 = sin_p * sin_p
-            return sin_p * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))))
-        return _atan_pos(sin_p / cos_p)
-    if cos_p < 0.0:
-        return math.pi - _atan_pos(sin_p / -cos_p)
-    return math.pi / 2 if sin_p > 0.0 else 0.0
+    if cos_p > 0.0 and sin_p < NARROW_SIN:
+        s2 = sin_p * sin_p
+        return sin_p * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0))))
+    return _atan2_upper(sin_p, cos_p)
+
+
+@numba.njit(**INLINE)
+def _measure(c, s, uac, uas, ubc, ubs, w):
+    """``G(theta_b) - G(theta_a)`` from the unit vectors ``u_a``, ``u_b`` and the angle
+    ``w`` between them: the integral of ``g`` over the piece (no trigonometry)."""
+    return c / 2 * (ubs * ubs - uas * uas) + s / 2 * w - s / 2 * (ubs * ubc - uas * uac)
 
 
 @numba.njit(**JIT)
@@ -235,14 +240,8 @@ def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
     sw = uac * ubs - uas * ubc             # sin(w)
     if k2 <= 1.0:
         ir = math.sqrt(k2 / (1.0 + k2))
-        # the first argument is >= 0: half of atan2's branches
-        yy, xx = ir * sw * n2, ir * ir * (ca * cb) + sa * sb
-        if xx > 0.0:
-            j = w - ir * _atan_pos(yy / xx)
-        elif xx < 0.0:
-            j = w - ir * (math.pi - _atan_pos(yy / -xx))
-        else:
-            j = w - ir * (math.pi / 2 if yy > 0.0 else 0.0)
+        # the first argument is >= 0 (sin w > 0)
+        j = w - ir * _atan2_upper(ir * sw * n2, ir * ir * (ca * cb) + sa * sb)
     else:
         r = math.sqrt(1.0 + 1.0 / k2)
         eps = (1.0 / k2) / (r + 1.0)
@@ -272,7 +271,7 @@ def _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment, inv_r):
     (:func:`ssffao.reference.slices._exact_on_line`): a segment that every ray of the piece
     meets, or a half-line that the rays reach up to its direction. Not inlined: the
     quadrature's callers stay small, which the midpoint rule's speed depends on."""
-    measure = (c / 2 * (ubs * ubs - uas * uas) + s / 2 * w - s / 2 * (ubs * ubc - uas * uac))
+    measure = _measure(c, s, uac, uas, ubc, ubs, w)
     if segment:
         return _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r), measure
     if not (uac * es - uas * ec > 0.0):
@@ -371,8 +370,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
     sin_d = hs * new_hc - hc * new_hs
     cos_d = hc * new_hc + hs * new_hs
     delta = _angle(sin_d, cos_d)
-    measure = (c / 2 * (hs * hs - new_hs * new_hs) + s / 2 * delta
-               - s / 2 * (hs * hc - new_hs * new_hc))
+    measure = _measure(c, s, new_hc, new_hs, hc, hs, delta)
     if endpoint or kind == PREV_NONE:
         return (measure * falloff_value(fo, ln), new_hc,
                 new_hs, False)
@@ -437,8 +435,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
     sin_d = hs * new_hc - hc * new_hs
     cos_d = hc * new_hc + hs * new_hs
     delta = _angle(sin_d, cos_d)
-    measure = (c / 2 * (hs * hs - new_hs * new_hs) + s / 2 * delta
-               - s / 2 * (hs * hc - new_hs * new_hc))
+    measure = _measure(c, s, new_hc, new_hs, hc, hs, delta)
     if endpoint or kind == PREV_NONE:
         return (measure * falloff_value(fo, ln), new_hc,
                 new_hs, False)

@@ -531,8 +531,7 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
         sin_d = uh[:, 1] * us_[:, 0] - uh[:, 0] * us_[:, 1]
         cos_d = uh[:, 0] * us_[:, 0] + uh[:, 1] * us_[:, 1]
         delta = _angle(sin_d, cos_d)              # theta_h - theta_S > 0
-        measure = (c / 2 * (uh[:, 1] ** 2 - us_[:, 1] ** 2) + s / 2 * delta
-                   - s / 2 * (uh[:, 1] * uh[:, 0] - us_[:, 1] * us_[:, 0]))
+        measure = _piece_measure(us_, uh, delta, c, s)
         d_end = np.linalg.norm(sp - p, axis=-1)
         if mode not in ("segment", "endpoint"):
             raise ValueError(f"falloff distance mode must be 'segment' or 'endpoint', got "
