@@ -383,7 +383,7 @@ _threads_option = click.option("--threads", type=click.IntRange(1), default=None
 @click.option("--size", callback=_size, default="640x360", show_default=True,
               help="Inner image size WxH.")
 @click.option("--scene", default="courtyard", show_default=True,
-              help="Built-in procedural scene: courtyard, terrain, boxes or canyon.")
+              help="Built-in procedural scene: courtyard, terrain, boxes, canyon or colonnade.")
 @click.option("--impl", type=click.Choice(["fast", "reference"]), default="fast",
               show_default=True)
 @_threads_option
@@ -421,9 +421,10 @@ def demo(out, size, scene, impl, threads, quiet, no_progress, as_json):
 @main.command()
 @click.argument("mesh", nargs=-1, type=click.Path())
 @click.option("--scene", default=None,
-              help="Instead of MESH: a procedural scene (courtyard, terrain, boxes, canyon) or "
-                   "a shared real scene (sponza, sibenik, conference, cornell-box, bunny, "
-                   "dragon, terrain) as shared:NAME, with its own camera unless given.")
+              help="Instead of MESH: a procedural scene (courtyard, terrain, boxes, canyon, "
+                   "colonnade) or a shared real scene (sponza, sibenik, conference, "
+                   "cornell-box, bunny, dragon, terrain) as shared:NAME, with its own camera "
+                   "unless given.")
 @click.option("--camera", type=click.Path(dir_okay=False), default=None,
               help="Camera JSON: {\"eye\": [..], \"target\": [..], \"vfov_deg\": 60} or any "
                    "camera form with eye/target or camera_to_world (instead of --eye, "

@@ -26,7 +26,7 @@ from .io.atomic import atomic_write_bytes
 __all__ = ["cache_dir", "scene_names", "scene_gbuffer", "gbuffer_key", "cached_reference",
            "reference_noise"]
 
-PROCEDURAL_SCENES = ("courtyard", "terrain", "boxes", "canyon")
+PROCEDURAL_SCENES = ("courtyard", "terrain", "boxes", "canyon", "colonnade")
 SHARED_SCENES = ("sponza", "sibenik", "conference", "cornell-box", "bunny", "dragon",
                  "srtm-terrain")
 

@@ -71,7 +71,7 @@ def _frame_dirs(spec: SceneSpec, width: int = 64, height: int = 36) -> np.ndarra
 
 
 def test_registry_names():
-    assert set(PROCEDURAL) == {"courtyard", "terrain", "boxes", "canyon"}
+    assert set(PROCEDURAL) == {"courtyard", "terrain", "boxes", "canyon", "colonnade"}
 
 
 def test_unknown_name_lists_valid_choices():
@@ -190,6 +190,7 @@ def test_view_ray_hits_scene(name, seed):
         ("canyon", 0.005, 0.25),  # a narrow strip of sky
         ("terrain", 0.0, 0.4),
         ("boxes", 0.0, 0.4),
+        ("colonnade", 0.005, 0.3),  # the open strip above the nave
     ],
 )
 def test_frame_composition(name, min_sky, max_sky, seed):

@@ -35,7 +35,7 @@ order with one name per frame (the file stem):
   order in which they are given; files inside the output folder are never picked up by
   a folder or a glob;
 * a mesh: one or several mesh files (concatenated, as ``ssffao render`` does), or a
-  built-in scene ``scene:NAME`` (procedural: courtyard, terrain, boxes, canyon) or
+  built-in scene ``scene:NAME`` (procedural: courtyard, terrain, boxes, canyon, colonnade) or
   ``shared:NAME`` (a real scene of the shared folder), seen along a camera path
   (:mod:`ssffao.bake.paths`). Mesh frames are rendered
   (:func:`ssffao.scenes.render.render_gbuffer`, inner ``size`` plus ``guard``) inside

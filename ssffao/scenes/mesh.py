@@ -170,7 +170,8 @@ def shared_scene(name: str, root: Path | None = None) -> SceneSpec:
         raise FileNotFoundError(f"shared:{name} needs the shared real scenes, which are not "
                                 "installed (looked for shared/scenes beside the checkout "
                                 "and the working folder); set SSFFAO_SCENES to their folder, "
-                                "or use a procedural scene: courtyard, terrain, boxes, canyon")
+                                "or use a procedural scene: courtyard, terrain, boxes, "
+                                "canyon, colonnade")
     files, eye, target, vfov, radius, ground, desc = SHARED_SCENES[name]
     mesh = load_mesh([root / f for f in files])
     if ground:

@@ -1,6 +1,6 @@
 """Seeded procedural test scenes.
 
-Four generators, each ``NAME(seed=0, *, detail=1.0) -> SceneSpec``. World space is
+Five generators, each ``NAME(seed=0, *, detail=1.0) -> SceneSpec``. World space is
 Y-up; every scene is deterministic for a given ``seed`` (all randomness comes from
 ``np.random.default_rng(seed)``), and ``detail`` scales tessellation and feature counts
 so that the triangle count grows roughly in proportion to it (the defaults stay below
@@ -44,6 +44,15 @@ inner image (e.g. 1280x720) with the scene's vertical field of view.
     walls converge and a narrow strip of sky shows at the top of the frame; the
     meander hides the canyon's far end.
 
+``colonnade`` (metres)
+    A nave between two rows of cylindrical columns, each row carrying a beam and a
+    clerestory wall, with covered aisles behind the columns closed by tall aisle
+    walls, and an end wall; open sky above the nave. The camera stands at eye height
+    in the nave looking along it, so that each row of columns is seen in front of its
+    aisle wall: most proxy bins beside a column hold both the column and the wall
+    several metres behind it. It isolates the over-occlusion measured on the Sibenik
+    cathedral's nave (docs/accuracy.md).
+
 Use :data:`PROCEDURAL` or :func:`procedural_scene` to pick a scene by name.
 """
 
@@ -63,6 +72,7 @@ __all__ = [
     "fractal_terrain",
     "scattered_boxes",
     "canyon",
+    "colonnade",
     "PROCEDURAL",
     "procedural_scene",
 ]
@@ -743,6 +753,82 @@ def canyon(seed: int = 0, *, detail: float = 1.0) -> SceneSpec:
 
 
 # ---------------------------------------------------------------------------------
+# Colonnade
+# ---------------------------------------------------------------------------------
+
+
+def colonnade(seed: int = 0, *, detail: float = 1.0) -> SceneSpec:
+    """A nave between two colonnades with covered aisles behind them (units: metres).
+
+    Parameters
+    ----------
+    seed : int
+        Seeds the column radius, the bay pitch and the depth of the aisles.
+    detail : float
+        Scales the number of sides of the columns.
+
+    Returns
+    -------
+    SceneSpec
+    """
+    detail = _check_detail(detail)
+    rng = np.random.default_rng(seed)
+    sections = _scaled(32, detail, 6)
+    col_r = 0.45 * rng.uniform(0.9, 1.1)
+    pitch = 4.5 * rng.uniform(0.95, 1.05)
+    n_bays = 9
+    half_nave = 5.0                      # column axes at x = +-5
+    aisle = 4.0 * rng.uniform(0.9, 1.15)  # column axis to aisle wall
+    wall_x = half_nave + aisle
+    z0, z1 = -6.0, n_bays * pitch + 4.0   # the floor's and walls' extent along the nave
+    y_beam0, y_beam1, y_clere, y_aisle = 7.0, 8.0, 14.0, 11.0
+
+    parts = [_box_corners((-wall_x - 2.0, -1.0, z0 - 2.0), (wall_x + 2.0, 0.0, z1 + 2.0))]
+    for side in (-1.0, 1.0):
+        x = side * half_nave
+        for k in range(n_bays + 1):
+            z = k * pitch
+            parts.append(_box((2.6 * col_r, 0.4, 2.6 * col_r), (x, 0.2, z)))          # plinth
+            parts.append(_vcylinder(x, z, 0.4, y_beam0 - 0.5, col_r, sections))      # shaft
+            parts.append(_box((2.4 * col_r, 0.5, 2.4 * col_r), (x, y_beam0 - 0.25, z)))  # capital
+        # The beam on the columns and the clerestory wall standing on it.
+        parts.append(_box_corners((x - 0.6, y_beam0, z0), (x + 0.6, y_beam1, z1)))
+        parts.append(_box_corners((x - 0.4, y_beam1, z0), (x + 0.4, y_clere, z1)))
+        # The aisle: a ceiling from the beam to the aisle wall, and the aisle wall.
+        lo, hi = sorted((x, side * (wall_x + 0.1)))
+        parts.append(_box_corners((lo, y_beam1 - 0.3, z0), (hi, y_beam1, z1)))
+        lo, hi = sorted((side * wall_x, side * (wall_x + 1.0)))
+        parts.append(_box_corners((lo, 0.0, z0), (hi, y_aisle, z1)))
+    # The end walls across the nave and the aisles.
+    parts.append(_box_corners((-wall_x - 1.0, 0.0, z1), (wall_x + 1.0, y_clere, z1 + 1.0)))
+    parts.append(_box_corners((-wall_x - 1.0, 0.0, z0 - 1.0), (wall_x + 1.0, y_clere, z0)))
+    # Three steps up to a raised floor before the far end wall.
+    for k in range(3):
+        d = 0.4 * (3 - k)
+        parts.append(_box((2 * half_nave - 1.0, 0.15 * (k + 1), d),
+                          (0.0, 0.075 * (k + 1), z1 - 3.0 - d / 2)))
+    parts.append(_box_corners((-half_nave + 0.5, 0.0, z1 - 3.0), (half_nave - 0.5, 0.45, z1)))
+
+    mesh = _concat(parts)
+    eye = (1.0, _EYE_HEIGHT, -3.5)
+    target = (-1.0, 4.0, 0.6 * z1)
+    return SceneSpec(
+        name="colonnade",
+        mesh=mesh,
+        eye=eye,
+        target=target,
+        vfov_deg=60.0,
+        radius=3.0,  # as the Sibenik cathedral's: a third of the nave's width
+        description=(
+            f"nave between two rows of {n_bays + 1} columns (radius {col_r:.2f} m, pitch "
+            f"{pitch:.2f} m) with covered aisles and aisle walls {aisle:.1f} m behind "
+            "them (metres); camera at eye height looking along the nave."
+        ),
+        meta={"units": "m", "seed": int(seed), "detail": detail},
+    )
+
+
+# ---------------------------------------------------------------------------------
 # Registry
 # ---------------------------------------------------------------------------------
 
@@ -752,6 +838,7 @@ PROCEDURAL = {
     "terrain": fractal_terrain,
     "boxes": scattered_boxes,
     "canyon": canyon,
+    "colonnade": colonnade,
 }
 
 
