@@ -41,7 +41,9 @@ class Settings:
         ``far_spacing * 2 pi r / N``.
     sector_scale : float
         Sector window across lines relative to ``2 pi r / N``; 0 uses the receiver's line
-        alone (no sector averaging).
+        alone (no sector averaging). The default 0.5, half the sector's width, measured
+        more accurate than the full width (1) on every benchmark scene and size
+        (docs/accuracy.md, "The sector window's width").
     near_radius : float
         Dense near-field radius in pixels; the far field starts at the first bin boundary
         past it.
@@ -94,7 +96,7 @@ class Settings:
     view_tilt_deg: float = 15.0
     lod: bool = True
     far_spacing: float = 1.0
-    sector_scale: float = 1.0
+    sector_scale: float = 0.5
     near_radius: float = 16.0
     near_step: float = 1.0
     near_exact: bool = True

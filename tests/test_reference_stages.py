@@ -272,7 +272,7 @@ def test_far_schedule_levels_rise_only_at_aligned_boundaries():
         levels = [lv[rec] for lv, _, _ in seen]
         assert levels == sorted(levels) and levels[-1] > 0
     assert sector_half_width(0.0, s) == 0
-    assert sector_half_width(100.0, s) == round((2 * np.pi * 100 / 16 - 1) / 2)
+    assert sector_half_width(100.0, s) == round((s.sector_scale * 2 * np.pi * 100 / 16 - 1) / 2)
 
 
 # -- stage 6 and baselines -------------------------------------------------------------
