@@ -32,13 +32,13 @@ from ..reference.combine import ObscuranceResult
 from ..reference.slices import directions
 from ..settings import METHODS, Settings
 from .config import JIT, PARALLEL
-from .constants import (M_DENSE, M_MIPMAP, M_SPARSE, M_SSFFAO, METHOD_CODES,
+from .constants import (M_DENSE, M_MIPMAP, METHOD_CODES,
                         camera_constants, direction_constants, falloff_constants,
                         march_constants)
 from .farfield import far_march
 from .mipmap import depth_pyramid, empty_pyramid, pack_pyramid, point_far_march
 from .nearfield import near_march
-from .proxy import build_packed, empty_proxy, n_levels, sweep_grid
+from .proxy import build_packed, n_levels, sweep_grid
 from .receivers import receivers
 from .schedule import half_width, near_end_int
 from .sheet import sheet_constants, sheet_param
@@ -185,7 +185,12 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
 
     One ``prange`` iteration is a block of receivers (neighbours on the sweep lines); per
     half-direction the block goes through the phases -- frames, near field, far field --
-    with its state in a small record array, as a GPU would keep it in registers."""
+    with its state in a small record array, as a GPU would keep it in registers.
+
+    The far field is ours when ``px`` is a proxy, point samples (mipmap, sparse) when
+    ``pyr`` is a pyramid, and none (dense) when both are None: Numba drops the branch
+    of an argument that is None before it compiles, so each method compiles only its
+    own far field, the first time it runs."""
     n = order.shape[0]
     n_blocks = (n + _BLOCK - 1) // _BLOCK
     near_field = mc.method == M_DENSE or not mc.far_only
@@ -201,10 +206,10 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
             _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, line0)
             if near_field:
                 _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters)
-            if mc.method == M_SSFFAO:
+            if px is not None:
                 _far(mc, fo, px, dirc, cam.persp, st, c_i, slope, q_first, q_step, s_lo, s_hi,
                      counters)
-            elif mc.method == M_MIPMAP or mc.method == M_SPARSE:
+            elif pyr is not None:
                 _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters)
             for j in range(hi - lo):
                 total[j] += st[j].near + st[j].far
@@ -292,9 +297,12 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
     mcode = METHOD_CODES[method]
     mc = march_constants(settings, mcode, levels_all, reach, settings.skip_converged)
-    pyr, pyr_keep = (pack_pyramid(depth_pyramid(gbuffer.depth)) if method == "mipmap"
-                     else empty_pyramid())
-    empty_px = empty_proxy()
+    # the far field's input of each method, None for the others (see _sample_orientation)
+    pyr, pyr_keep = None, None
+    if method == "mipmap":
+        pyr, pyr_keep = pack_pyramid(depth_pyramid(gbuffer.depth))
+    elif method == "sparse":
+        pyr, pyr_keep = empty_pyramid()
     longest = math.hypot(h, w) + 1
     limit = longest if method == "dense" else settings.near_radius + settings.b0 + 2
     total = np.zeros(n_rec)
@@ -352,7 +360,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                                        q=q)
             levels_built = min(levels_built, mck.n_levels) if k else mck.n_levels
         else:
-            px, px_keep = empty_px
+            px, px_keep = None, None
         clock["proxy"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         dir_pos, keep_pos = direction_constants(gbuffer.camera, settings, k, limit, w)

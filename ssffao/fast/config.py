@@ -9,10 +9,22 @@
   the reference) instead of raising, and the divisions need no zero test. The kernels
   are written so that such values cannot reach a result (``docs/stability.md``).
 * ``cache=True``: compiled kernels are kept on disk (see :mod:`ssffao._jitcache`).
+* Two ways to inline, both putting the function's body at every call site, so the
+  machine code is of the same kind; they differ in what the first run compiles
+  (docs/performance.md, "Cold compile"). ``INLINE`` helpers are inlined by LLVM
+  (``forceinline``: the compiled helper is marked ``alwaysinline``), each compiled once
+  per signature. ``IR_INLINE`` functions are merged into their callers by Numba
+  (``inline="always"``), which copies their intermediate representation -- with every
+  helper merged into them -- at each call site: that costs nothing to compile
+  separately, but grows with the product of size and call sites, and took most of the
+  first run's compile time when the nested helpers of the raise integral were merged
+  this way. So ``IR_INLINE`` is for small leaves and for a march body with a single
+  caller, whose helpers are ``INLINE`` or ``JIT`` calls.
 """
 
 FASTMATH = False
 
 JIT = dict(cache=True, nogil=True, fastmath=FASTMATH, error_model="numpy")
 PARALLEL = dict(JIT, parallel=True)
-INLINE = dict(JIT, inline="always")
+INLINE = dict(JIT, forceinline=True)
+IR_INLINE = dict(JIT, inline="always")

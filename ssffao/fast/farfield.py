@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numba
 
-from .config import INLINE
+from .config import IR_INLINE
 from .memory import load_i64
 from .proxy import sector_sums
 from .schedule import half_width, level_run
@@ -24,7 +24,7 @@ from .slices import PREV_POINT, PREV_SKIRT, raise_interval
 __all__ = ["far_march"]
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_p, line,
               x, r_reach):
     """March the proxy ``px`` of the receiver's orientation from boundary ``x`` (an integer

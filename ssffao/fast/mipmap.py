@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from ..reference.mipmap import depth_pyramid, mip_level  # noqa: F401 (pure setup, shared)
-from .config import INLINE, JIT
+from .config import IR_INLINE, JIT
 from .memory import address, load_f64, load_i64, load_u8
 from .schedule import level_run
 from .sheet import on_hull, sample_sheet
@@ -80,7 +80,7 @@ def sample_pyramid(pyr, level, u, v):
     return math.inf
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, kappa, u0,
                     v0, s_p, x, t_reach):
     """Far field of the mipmap (``mip``) or sparse baseline from boundary ``x``: one point

@@ -24,7 +24,7 @@ import math
 
 import numba
 
-from .config import INLINE, JIT
+from .config import IR_INLINE, JIT
 from .memory import load_f64, load_i64
 from .sheet import on_hull, sample_sheet
 from .slices import PREV_POINT, PREV_SKIRT, near_raise
@@ -41,7 +41,7 @@ def _test_coefficients(fr, hc, hs, rho0, tlen, kappa):
     return rho0 * ga + kappa * gb, tlen * ga, pa * ga + pb * gb
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit, t_reach,
                endpoint, fo, levels):
     """Dense samples ``t_i < limit`` of ``dirc``'s stencil along the half-direction from

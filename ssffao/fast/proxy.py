@@ -23,7 +23,7 @@ from ..gbuffer import GBuffer
 from ..reference.proxy import (Proxy, ProxyLevel, SweepGrid, n_levels,  # noqa: F401
                                sweep_grid)
 from ..settings import Settings
-from .config import INLINE, JIT, PARALLEL
+from .config import IR_INLINE, JIT, PARALLEL
 from .constants import camera_constants
 from .memory import address, load_f64
 from .sheet import sample_sheet, sheet_constants, sheet_param
@@ -62,7 +62,7 @@ def _end_point(m_plus, m_minus, sin_beta, cos_beta):
     return (m_plus - m_minus) / (2 * sin_beta), -(m_plus + m_minus) / (2 * cos_beta)
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def lod_step(points, valid, support, i, fine_off, fine_n, coarse_off, coarse_n, shift, views):
     """Line ``i``'s coarser level: bin ``coarse_off + k`` is the highest (one view) or the
     union of the supports (two views) of fine bins ``fine_off + 2k - shift`` and
@@ -244,14 +244,6 @@ def build_packed(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: 
                    int(levels)), (data, data_off, nb, k0))
 
 
-def empty_proxy():
-    """``(ProxyC, arrays)`` for the methods without a proxy."""
-    z = np.zeros(4)
-    i = np.zeros(1, np.int64)
-    return ProxyC(address(z, np.float64), address(i, np.int64), address(i, np.int64),
-                  address(i, np.int64), 0, 1), (z, i)
-
-
 def build_proxy(gbuffer: GBuffer, settings: Settings, alpha: float, *, max_level=None,
                 m_range=None) -> Proxy:
     """Same as :func:`ssffao.reference.proxy.build_proxy`; ``max_level`` caps the LOD
@@ -283,7 +275,7 @@ def running_sums(level: ProxyLevel) -> ProxyLevel:
     return level
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def sector_sums(data, base, nb, nl, line, k, h):
     """Sums over the centred, shrinking sector window (see
     :func:`ssffao.reference.proxy.sector_average`) of bin ``k`` of the level whose rows

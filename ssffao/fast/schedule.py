@@ -9,7 +9,7 @@ import math
 import numba
 
 from ..constants import LEVEL_RUN_TIE
-from .config import INLINE, JIT
+from .config import IR_INLINE, JIT
 
 __all__ = ["near_end_int", "half_width", "level_run"]
 
@@ -30,14 +30,14 @@ def half_width(r, hw_scale):
     return int(h) if h > 0 else 0
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def _rises(nxt, ratio, x, sigma, s_p):
     """The schedule's rule (:class:`ssffao.reference.schedule.FarSchedule`): at boundary
     ``x`` the level may rise to bins of ``nxt`` steps."""
     return not (nxt > ratio * abs(x + sigma * nxt / 2.0 - s_p))
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def level_run(idx, size, sigma, s_p, ratio):
     """How many bins of ``size`` steps the schedule takes from boundary ``idx * size``
     before the level rises: the first ``j >= 0`` with ``idx + sigma j`` even (a boundary of

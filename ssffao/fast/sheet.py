@@ -16,7 +16,7 @@ import numpy as np
 from collections import namedtuple
 
 from ..constants import HULL_TOL
-from .config import INLINE, JIT
+from .config import IR_INLINE, JIT
 from .memory import address, load_f64
 
 __all__ = ["SheetC", "sheet_param", "sheet_constants", "sample_sheet", "on_hull"]
@@ -51,7 +51,7 @@ def sheet_constants(q: np.ndarray, perspective: bool) -> SheetC:
     return SheetC(address(q, np.float64), int(h), int(w), bool(perspective))
 
 
-@numba.njit(**INLINE)
+@numba.njit(**IR_INLINE)
 def on_hull(u, v, h, w):
     """``(u, v)`` lies in the hull of the pixel centres of an ``h x w`` buffer, with the
     slack :data:`~ssffao.geometry.HULL_TOL`."""

@@ -112,7 +112,9 @@ def level_cap(r_max: float, b0: int, ratio: float, n_levels: int) -> int:
     level = 0
     while level + 1 < n_levels:
         nxt = b0 << (level + 1)
-        if not _rises(nxt, ratio, r_max, 1, 0.0):
+        # (the rule's Python function: a compiled _rises would be a second signature,
+        # with a float distance)
+        if not _rises.py_func(nxt, ratio, r_max, 1, 0.0):
             break
         level += 1
     return level

@@ -440,6 +440,9 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
         return (measure * falloff_value(fo, ln), new_hc,
                 new_hs, False)
     inv_r = 1.0 / fo.radius
+    # False after a gap, True otherwise: a bool rather than the constants, for which Numba
+    # would compile a copy of _piece each
+    segment = kind == PREV_POINT
     if kind == PREV_SKIRT:
         # after a gap: rays hit S's skirt, the view ray behind S
         if persp:
@@ -447,8 +450,8 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
         else:
             da, db = 0.0, 1.0
         num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, wv, wt,
-                                   da * va + db * vb, da * ta + db * tb, False, 0.0, fo, inv_r,
-                                   levels)
+                                   da * va + db * vb, da * ta + db * tb, segment, 0.0, fo,
+                                   inv_r, levels)
     else:
         q0a, q0b = qa, qb
         split = False                             # a wall piece below the segment piece
@@ -475,7 +478,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                 split = True
         if not split:
             num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc,
-                                       xs, wv - xc, wt - xs, True, ln, fo, inv_r, levels)
+                                       xs, wv - xc, wt - xs, segment, ln, fo, inv_r, levels)
         else:
             e2c, e2s = wall_a * va + wall_b * vb, wall_a * ta + wall_b * tb
             sin1, cos1 = new_hc * m_s - new_hs * m_c, new_hc * m_c + new_hs * m_s
