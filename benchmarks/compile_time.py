@@ -9,9 +9,13 @@ itself. A second process then runs the default job again from the filled cache (
 every later run pays to load the kernels).
 
     python benchmarks/compile_time.py [--size 160x90] [--jobs ours,mipmap,...] [--markdown]
+    python benchmarks/compile_time.py --tree OLD_CHECKOUT --json old.json
+    python benchmarks/compile_time.py --before old.json --markdown
 
-Prints the table; ``--markdown`` also writes it into docs/performance.md (between the
-``compile-time`` markers).
+Prints the table; ``--tree`` measures another checkout of the package, ``--before`` puts
+an earlier run's ``--json`` beside this one, and ``--markdown`` also writes the table into
+docs/performance.md (between the ``compile-time`` markers). Timing only: nothing here is
+a pass/fail check (tests/test_compile_signatures.py checks the signatures).
 """
 
 from __future__ import annotations
@@ -91,8 +95,10 @@ def _run(size, jobs, cache, tree):
     env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=str(tree))
     cmd = [sys.executable, __file__, "--child", "--size", f"{size[0]}x{size[1]}",
            "--jobs", ",".join(jobs)]
-    out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
-    return json.loads(out.strip().splitlines()[-1])
+    run = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if run.returncode:
+        raise SystemExit(f"the measured process failed:\n{run.stderr[-4000:]}")
+    return json.loads(run.stdout.strip().splitlines()[-1])
 
 
 def _per_kernel(records):

@@ -46,7 +46,7 @@ def kernel_cache_dir() -> Path:
 
 def kernels_cached() -> bool:
     """Whether the kernel cache of the current sources holds compiled kernels (if not,
-    the first AO of the fast path compiles them: one to three minutes on two cores)."""
+    the first AO of the fast path compiles them: about half a minute on two cores)."""
     import numba
     folder = Path(numba.config.CACHE_DIR or kernel_cache_dir())
     try:

@@ -350,7 +350,7 @@ def _run_ao(gbuffer, method, settings, impl, out: Output, threads=None):
     from ._jitcache import kernels_cached
     from .api import compute_ao
     if impl == "fast" and not kernels_cached():
-        out.status("compiling kernels (first run only, one to three minutes)")
+        out.status("compiling kernels (first run only, about half a minute)")
     update, close = out.bar(f"AO ({method})", unit="orientation")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

@@ -127,7 +127,7 @@ def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
     if method != OBJECT_SPACE and impl == "fast":
         from ._jitcache import kernels_cached
         if not kernels_cached():
-            o.status("compiling kernels (first run only, about a minute)")
+            o.status("compiling kernels (first run only, about half a minute)")
     t0 = time.perf_counter()
     try:
         rows = bk.bake(inputs, out_dir, settings=settings, method=method, impl=impl,

@@ -223,7 +223,7 @@ def test_compile_note_when_the_kernel_cache_is_cold(frame, tmp_path, monkeypatch
     import ssffao._jitcache as jc
     monkeypatch.setattr(jc, "kernels_cached", lambda: False)
     r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
-    assert "compiling kernels (first run only, one to three minutes)" in r.stderr
+    assert "compiling kernels (first run only, about half a minute)" in r.stderr
     r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "-q")
     assert r.output == ""
     monkeypatch.setattr(jc, "kernels_cached", lambda: True)
