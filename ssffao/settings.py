@@ -44,6 +44,13 @@ class Settings:
         alone (no sector averaging). The default 0.5, half the sector's width, measured
         more accurate than the full width (1) on every benchmark scene and size
         (docs/accuracy.md, "The sector window's width").
+    lod_split : float
+        With LOD, a coarse far-field bin is sampled as its two halves (and each half in
+        turn, down to level 0) where the halves' sector-averaged depths differ by more
+        than this factor: a bin must not span a large depth jump, such as a column in
+        front of a distant wall, which its highest point would otherwise turn into one
+        block. 0 never splits. The default 1.2 was measured on the benchmark scenes
+        (docs/accuracy.md, "The over-occlusion behind columns").
     near_radius : float
         Dense near-field radius in pixels; the far field starts at the first bin boundary
         past it.
@@ -97,6 +104,7 @@ class Settings:
     lod: bool = True
     far_spacing: float = 1.0
     sector_scale: float = 0.5
+    lod_split: float = 1.2
     near_radius: float = 16.0
     near_step: float = 1.0
     near_exact: bool = True
@@ -125,6 +133,7 @@ class Settings:
                                             hi_open=True))
         s(self, "far_spacing", V.positive(self.far_spacing, "far_spacing", hi=64.0))
         s(self, "sector_scale", V.real(self.sector_scale, "sector_scale", lo=0.0, hi=64.0))
+        s(self, "lod_split", V.real(self.lod_split, "lod_split", lo=0.0, hi=1e6))
         s(self, "near_radius", V.real(self.near_radius, "near_radius", lo=0.0, hi=1e6))
         s(self, "near_step", V.positive(self.near_step, "near_step", hi=64.0))
         if self.radius is not None:

@@ -333,3 +333,89 @@ def test_every_method_sees_a_trench(method):
     a = ambient_obscurance(g, Settings(radius=8.0, directions=8), method=method).obscurance
     assert a[12, 20] > 0.1                      # the trench floor is occluded
     assert a[12, 2] < a[12, 20]                 # the ground beside it much less
+
+
+# -- stage 5: the split of coarse bins at depth jumps -----------------------------------
+
+
+def _columns_gbuffer():
+    """Perspective buffer: a far wall (depth 9) with near columns (depth 2) in front."""
+    cam = PerspectiveCamera.from_fov(60, 160, 90, gx=16, gy=9)
+    depth = np.full((108, 192), 9.0)
+    for c0 in range(20, 192, 37):
+        depth[:, c0:c0 + 6] = 2.0
+    return GBuffer(depth, cam, gx=16, gy=9)
+
+
+@pytest.mark.parametrize("sigma_j", [0, 8])          # alpha = 0 (sigma +1) and its opposite
+def test_split_bins_partition_each_bin_at_depth_jumps(sigma_j):
+    from ssffao.reference.farfield import split_bins
+    from ssffao.reference.slices import orientation_of
+    g = _columns_gbuffer()
+    s = Settings(directions=16, b0=4, near_radius=4.0, radius=3.0)
+    k_or, sigma = orientation_of(sigma_j, s.directions)
+    proxy = P.build_proxy(g, s, directions(s.directions)[k_or])
+    rng = np.random.default_rng(1)
+    n = 400
+    u = rng.uniform(20, 172, n)
+    v = rng.uniform(10, 98, n)
+    s_p, i_p = proxy.grid.coords(u, v)
+    line = np.floor(i_p).astype(np.int64) - proxy.grid.line0
+    level = rng.integers(1, len(proxy.levels), n)
+    size = s.b0 * 2 ** level
+    # bins 2 .. 5 bins ahead of the receiver, inside the grid
+    k = np.floor(s_p / size).astype(np.int64) + sigma * rng.integers(2, 6, n)
+    take = np.array([0 <= kk - proxy.levels[lv].k0 < proxy.levels[lv].n_bins
+                     for kk, lv in zip(k, level)])
+    leaves = split_bins(proxy, line, level, k, s_p, sigma, s, take)
+    parts = [[] for _ in range(n)]
+    for has, lev, kt in leaves:
+        assert not np.any(has & ~take)
+        for i in np.nonzero(has)[0]:
+            parts[i].append((lev[i], kt[i]))
+    n_split = 0
+    for i in np.nonzero(take)[0]:
+        steps = [(kt * s.b0 * 2 ** lv, (kt + 1) * s.b0 * 2 ** lv) for lv, kt in parts[i]]
+        if sigma < 0:
+            steps = [(-b, -a) for a, b in steps]
+        # the leaves tile the bin exactly, in march order
+        lo, hi = k[i] * size[i], (k[i] + 1) * size[i]
+        assert steps[0][0] == (lo if sigma > 0 else -hi)
+        assert all(a[1] == b[0] for a, b in zip(steps, steps[1:]))
+        assert steps[-1][1] == (hi if sigma > 0 else -lo)
+        n_split += len(parts[i]) > 1
+        # a coarse leaf is not split: its halves do not differ by more than lod_split
+        for lv, kt in parts[i]:
+            if lv == 0:
+                continue
+            fine = proxy.levels[lv - 1]
+            half = s.b0 * 2.0 ** (lv - 1)
+            d = []
+            for child in (2 * kt, 2 * kt + 1):
+                r = abs((child + 0.5) * half - s_p[i])
+                pts, ok = P.sector_average(fine, line[i:i + 1], np.array([child - fine.k0]),
+                                           sector_half_width(r, s))
+                d.append(pts[0, 1] if ok[0] else np.nan)
+            assert not (max(d) > s.lod_split * min(d))
+    assert n_split > 20                          # the columns make bins split
+    # without the split, or without LOD, every bin is its own leaf
+    for off in (s.replace(lod_split=0.0), s.replace(lod=False)):
+        (has, lev, kt), = split_bins(proxy, line, level, k, s_p, sigma, off, take)
+        np.testing.assert_array_equal(has, take)
+        np.testing.assert_array_equal(lev[take], level[take])
+        np.testing.assert_array_equal(kt[take], k[take])
+
+
+def test_the_split_changes_the_far_field_only_at_depth_jumps():
+    """Columns in front of a wall: the split lightens the far field; on a plane (no jump
+    of 1.2x between half-bins) it changes nothing."""
+    g = _columns_gbuffer()
+    s = Settings(directions=8, b0=4, near_radius=4.0, radius=3.0)
+    on = ambient_obscurance(g, s).far
+    off = ambient_obscurance(g, s.replace(lod_split=0.0)).far
+    assert np.nanmax(np.abs(on - off)) > 1e-3
+    plane = plane_gbuffer(np.array([0.0, 0.3, 1.0]) / math.hypot(0.3, 1.0), inner=(64, 36),
+                          guard=(8, 6))
+    sp = Settings(directions=8, b0=2, near_radius=2.0, radius=1.0)
+    np.testing.assert_array_equal(ambient_obscurance(plane, sp).far,
+                                  ambient_obscurance(plane, sp.replace(lod_split=0.0)).far)

@@ -44,6 +44,7 @@ MarchC = namedtuple("MarchC", [
     "n_levels",     # LOD levels the far field may use (1 without LOD)
     "ratio",        # far_spacing * 2 pi / N: a bin of B steps is taken once B <= ratio * r
     "hw_scale",     # sector_scale * 2 pi / N: the sector window spans hw_scale * r lines
+    "split",        # lod_split: a coarse bin whose halves' depths differ more is split (0: off)
     "near_radius",  # pixels
     "levels",       # levels of the falloff quadrature (nodes = 2 ** levels); -1: closed form
     "endpoint",     # falloff at the sample (True) or at the segment (False)
@@ -93,7 +94,9 @@ def march_constants(settings, method_code: int, n_levels: int, reach: float,
     n = settings.directions
     return MarchC(int(method_code), int(settings.b0), int(n_levels),
                   settings.far_spacing * 2 * math.pi / n,
-                  settings.sector_scale * 2 * math.pi / n, float(settings.near_radius),
+                  settings.sector_scale * 2 * math.pi / n,
+                  float(settings.lod_split) if settings.lod else 0.0,
+                  float(settings.near_radius),
                   -1 if settings.closed_form else quadrature_levels(settings.quadrature),
                   settings.falloff_distance == "endpoint", bool(settings.far_only),
                   float(reach), bool(converge))

@@ -25,6 +25,35 @@ __all__ = ["far_march"]
 
 
 @numba.njit(**IR_INLINE)
+def _splits(px, mc, lv, bi, sigma, s_p, line):
+    """Whether the bin of level ``lv`` at boundary index ``bi`` is sampled as its two
+    halves (:func:`ssffao.reference.farfield.split_bins`): both halves, bins of level
+    ``lv - 1`` at boundary indices ``2 bi`` and ``2 bi + sigma``, have data in their own
+    sector windows and their mean depths ``b`` differ by more than ``mc.split`` times."""
+    size = mc.b0 << (lv - 1)
+    base = load_i64(px.off, lv - 1)
+    nb = load_i64(px.nb, lv - 1)
+    k0 = load_i64(px.k0, lv - 1)
+    c0 = 2 * bi
+    c1 = c0 + sigma
+    a0 = sigma * (c0 * size - s_p)
+    a1 = sigma * (c1 * size - s_p)
+    _, b0s, n0 = sector_sums(px.data, base, nb, px.n_lines, line,
+                             (c0 if sigma > 0 else c0 - 1) - k0,
+                             half_width(a0 + size / 2.0, mc.hw_scale))
+    if n0 == 0:
+        return False
+    _, b1s, n1 = sector_sums(px.data, base, nb, px.n_lines, line,
+                             (c1 if sigma > 0 else c1 - 1) - k0,
+                             half_width(a1 + size / 2.0, mc.hw_scale))
+    if n1 == 0:
+        return False
+    d0 = b0s / n0
+    d1 = b1s / n1
+    return max(d0, d1) > mc.split * min(d0, d1)
+
+
+@numba.njit(**IR_INLINE)
 def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_p, line,
               x, r_reach):
     """March the proxy ``px`` of the receiver's orientation from boundary ``x`` (an integer
@@ -73,39 +102,57 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
                 done = True
                 break
             ahead = sigma * (x - s_p)                  # the bin's near boundary, ahead
-            sum_a, sum_b, cnt = sector_sums(px.data, base, nb, nl, line, kk,
-                                            half_width(ahead + size / 2.0, mc.hw_scale))
-            n += 1
-            if cnt == 0:
-                kind = PREV_SKIRT
-                lazy = False
-            else:
-                if sigma < 0:
-                    sum_a = -sum_a
-                if (sum_a * ta + sum_b * tb > cnt * p_t
-                        and sum_a * ga + sum_b * gb > cnt * p_g):
-                    # the next tests need only the new horizon's direction, n (S - P)
-                    nv = sum_a * va + sum_b * vb - cnt * p_v
-                    nt = sum_a * ta + sum_b * tb - cnt * p_t
-                    ga, gb = nt * va - nv * ta, nt * vb - nv * tb
-                    p_g = pa * ga + pb * gb
-                    sample_a, sample_b = sum_a / cnt, sum_b / cnt
-                    wa, wb = sample_a - pa, sample_b - pb
-                    if lazy:
-                        qa, qb = q_a / q_n, q_b / q_n
-                    # the view ray through the bin's first sample (half a step inside it)
-                    ea = rho0 + (ahead + 0.5) * tlen
-                    eb = kappa if persp else 1.0
-                    di, hc, hs, wd = raise_interval(fr, hc, hs, sample_a, sample_b,
-                                                    wa * va + wb * vb, wa * ta + wb * tb, kind,
-                                                    qa, qb, True, ea, eb, persp, mc.endpoint,
-                                                    fo, mc.levels)
-                    d_int += di
-                    raises += 1
-                    wide += wd
-                kind = PREV_POINT
-                lazy = True
-                q_a, q_b, q_n = sum_a, sum_b, cnt
+            # the bin, or the leaves of its split at depth jumps in march order: descend
+            # to a first child while the bin splits, after a leaf climb while the node
+            # was a second child (odd) and go on to its sibling
+            lv, bi = level, idx
+            while True:
+                while lv > 0 and mc.split > 0.0 and _splits(px, mc, lv, bi, sigma, s_p, line):
+                    lv -= 1
+                    bi = 2 * bi
+                sz = b0 << lv
+                ahead_b = sigma * (bi * sz - s_p)
+                sum_a, sum_b, cnt = sector_sums(
+                    px.data, load_i64(px.off, lv), load_i64(px.nb, lv), nl, line,
+                    (bi if sigma > 0 else bi - 1) - load_i64(px.k0, lv),
+                    half_width(ahead_b + sz / 2.0, mc.hw_scale))
+                n += 1
+                if cnt == 0:
+                    kind = PREV_SKIRT
+                    lazy = False
+                else:
+                    if sigma < 0:
+                        sum_a = -sum_a
+                    if (sum_a * ta + sum_b * tb > cnt * p_t
+                            and sum_a * ga + sum_b * gb > cnt * p_g):
+                        # the next tests need only the new horizon's direction, n (S - P)
+                        nv = sum_a * va + sum_b * vb - cnt * p_v
+                        nt = sum_a * ta + sum_b * tb - cnt * p_t
+                        ga, gb = nt * va - nv * ta, nt * vb - nv * tb
+                        p_g = pa * ga + pb * gb
+                        sample_a, sample_b = sum_a / cnt, sum_b / cnt
+                        wa, wb = sample_a - pa, sample_b - pb
+                        if lazy:
+                            qa, qb = q_a / q_n, q_b / q_n
+                        # the view ray through the bin's first sample (half a step inside)
+                        ea = rho0 + (ahead_b + 0.5) * tlen
+                        eb = kappa if persp else 1.0
+                        di, hc, hs, wd = raise_interval(fr, hc, hs, sample_a, sample_b,
+                                                        wa * va + wb * vb, wa * ta + wb * tb,
+                                                        kind, qa, qb, True, ea, eb, persp,
+                                                        mc.endpoint, fo, mc.levels)
+                        d_int += di
+                        raises += 1
+                        wide += wd
+                    kind = PREV_POINT
+                    lazy = True
+                    q_a, q_b, q_n = sum_a, sum_b, cnt
+                while lv < level and (bi & 1) == 1:
+                    lv += 1
+                    bi = bi >> 1 if sigma > 0 else (bi + 1) >> 1
+                if lv == level:
+                    break
+                bi += sigma
             idx += sigma
             if ahead >= r_reach:
                 done = True

@@ -36,7 +36,74 @@ from .schedule import FarSchedule, sector_half_width
 from .schedule import footprint_edge
 from .slices import HorizonState, horizon_update, orientation_of
 
-__all__ = ["far_field"]
+__all__ = ["far_field", "split_bins"]
+
+
+def split_bins(proxy: Proxy, line, level, k, s_p, sigma: int, settings: Settings, take):
+    """The leaves of the depth-jump split of each receiver's bin, in march order.
+
+    A bin of level ``l > 0`` (index ``k``) is sampled as its two halves, the bins ``2k``
+    and ``2k + 1`` of level ``l - 1`` (the nearer first: ``2k`` for ``sigma = +1``,
+    ``2k + 1`` for ``sigma = -1``), when both halves have data in their own sector
+    windows (``sector_average`` at their own distance) and their mean depths
+    ``b_0, b_1`` satisfy ``max(b_0, b_1) > lod_split * min(b_0, b_1)``; each half is
+    split again by the same rule, down to level 0. With ``lod_split = 0`` (or without
+    LOD) every bin is its own leaf.
+
+    ``take`` marks the receivers whose bin is sampled. Returns one tuple
+    ``(has, level, k)`` per leaf rank ``t = 0, 1, ...``: ``has`` marks the receivers with a
+    ``t``-th leaf, ``level`` and ``k`` its level and bin index (arrays over receivers).
+    """
+    b0 = settings.b0
+    rec = np.nonzero(take)[0]
+    lv = np.asarray(level)[rec].astype(np.int64)
+    kk = np.asarray(k)[rec].astype(np.int64)
+    if settings.lod and settings.lod_split > 0:
+        while True:
+            cand = np.nonzero(lv > 0)[0]
+            split = np.zeros(len(cand), bool)
+            for lvl in np.unique(lv[cand]):
+                sel = cand[lv[cand] == lvl]
+                fine = proxy.levels[lvl - 1]
+                size = b0 * 2.0 ** (lvl - 1)
+                depth, ok = [], np.ones(len(sel), bool)
+                for child in (2 * kk[sel], 2 * kk[sel] + 1):
+                    r = np.abs((child + 0.5) * size - s_p[rec[sel]])
+                    pts, good = sector_average(fine, line[rec[sel]], child - fine.k0,
+                                               sector_half_width(r, settings))
+                    depth.append(pts[:, 1])
+                    ok &= good
+                hi, lo = np.maximum(*depth), np.minimum(*depth)
+                split[np.searchsorted(cand, sel)] = ok & (hi > settings.lod_split * lo)
+            if not split.any():
+                break
+            parent = cand[split]
+            near = 2 * kk[parent] + (0 if sigma > 0 else 1)
+            far = 2 * kk[parent] + (1 if sigma > 0 else 0)
+            keep = np.ones(len(rec), bool)
+            keep[parent] = False
+            rec = np.concatenate([rec[keep], rec[parent], rec[parent]])
+            lv = np.concatenate([lv[keep], lv[parent] - 1, lv[parent] - 1])
+            kk = np.concatenate([kk[keep], near, far])
+    # march order within each receiver: by the distance of the bin's near boundary
+    size = b0 * 2.0 ** lv
+    ahead = sigma * ((kk + (0 if sigma > 0 else 1)) * size - s_p[rec])
+    order = np.lexsort((ahead, rec))
+    rec, lv, kk = rec[order], lv[order], kk[order]
+    first = np.r_[0, np.nonzero(np.diff(rec))[0] + 1]
+    rank = np.arange(len(rec)) - np.repeat(first, np.diff(np.r_[first, len(rec)]))
+    n = len(take)
+    leaves = []
+    for t in range(int(rank.max()) + 1 if len(rank) else 0):
+        sel = rank == t
+        has = np.zeros(n, bool)
+        has[rec[sel]] = True
+        lev = np.asarray(level, np.int64).copy()
+        kt = np.asarray(k, np.int64).copy()
+        lev[rec[sel]] = lv[sel]
+        kt[rec[sel]] = kk[sel]
+        leaves.append((has, lev, kt))
+    return leaves
 
 
 def far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonState, proxy: Proxy,
@@ -49,23 +116,34 @@ def far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonState, pro
     sched = FarSchedule(s_p, sigma, settings, len(proxy.levels))
     n = len(rec)
     while not sched.done:
-        active, level, k, s_c, r, size = sched.step()
-        sample = np.zeros((n, 2))
-        ok = np.zeros(n, bool)
+        active, level, k, _, _, _ = sched.step()
+        # the far-field stop rule: a bin past the end of its level's bins
+        beyond = np.zeros(n, bool)
         for lv in np.unique(level[active]):
-            lvl = proxy.levels[lv]
             idx = np.nonzero(active & (level == lv))[0]
-            b = k[idx] - lvl.k0
-            beyond = (b < 0) | (b >= lvl.n_bins)
-            sched.stop(np.isin(np.arange(n), idx[beyond]))
-            pts, good = sector_average(lvl, line[idx], b, sector_half_width(r[idx], settings))
-            sample[idx], ok[idx] = pts, good & ~beyond
-        if sigma < 0:
-            sample[:, 0] *= -1
-        horizon_update(state, sample, ok, settings.falloff_fn,
-                       camera_perspective=gbuffer.camera.is_perspective,
-                       nodes=settings.quadrature, closed_form=settings.closed_form,
-                       mode=settings.falloff_distance,
-                       active=sched.active & active,
-                       near_edge=footprint_edge(gbuffer, rec, grid, s_p, sigma, s_c, size))
+            b = k[idx] - proxy.levels[lv].k0
+            beyond[idx] = (b < 0) | (b >= proxy.levels[lv].n_bins)
+        sched.stop(beyond)
+        for has, lev, kt in split_bins(proxy, line, level, k, s_p, sigma, settings,
+                                       active & ~beyond):
+            size = settings.b0 * 2.0 ** lev
+            s_c = (kt + 0.5) * size
+            sample = np.zeros((n, 2))
+            ok = np.zeros(n, bool)
+            for lv in np.unique(lev[has]):
+                lvl = proxy.levels[lv]
+                idx = np.nonzero(has & (lev == lv))[0]
+                pts, good = sector_average(lvl, line[idx], kt[idx] - lvl.k0,
+                                           sector_half_width(np.abs(s_c[idx] - s_p[idx]),
+                                                             settings))
+                sample[idx], ok[idx] = pts, good
+            if sigma < 0:
+                sample[:, 0] *= -1
+            horizon_update(state, sample, ok, settings.falloff_fn,
+                           camera_perspective=gbuffer.camera.is_perspective,
+                           nodes=settings.quadrature, closed_form=settings.closed_form,
+                           mode=settings.falloff_distance,
+                           active=sched.active & has,
+                           near_edge=footprint_edge(gbuffer, rec, grid, s_p, sigma, s_c,
+                                                    size))
     return state

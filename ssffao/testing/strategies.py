@@ -240,7 +240,7 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
              directions=(4, 8, 16), **fixed):
     """Random valid :class:`~ssffao.settings.Settings`: ``directions`` from {4, 8, 16},
     ``b0`` 1..16, 1 or 2 views (tilt 5..45 degrees), LOD on/off, ``near_radius`` 0..16,
-    ``sector_scale`` 0..2, ``far_spacing`` 0.5..1.25 (see below), ``near_step`` 0.5..2, exact near field
+    ``sector_scale`` 0..2, ``lod_split`` 0 or 1..3, ``far_spacing`` 0.5..1.25 (see below), ``near_step`` 0.5..2, exact near field
     on/off, far-only on/off, ``falloffs`` by name, radius ``scale * 10^[log10 radius_rel]``
     (pass :func:`scene_scale` of the buffer), quadrature 1..8 nodes, midpoint or closed-form
     piece integral, segment / endpoint falloff distance, every skip on/off. Keyword ``fixed`` fields override (a value or a
@@ -261,6 +261,7 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
         lod=st.booleans(),
         far_spacing=st.floats(0.5, 1.25),
         sector_scale=st.one_of(st.just(0.0), st.just(1.0), st.floats(0.0, 2.0)),
+        lod_split=st.one_of(st.just(0.0), st.just(1.2), st.floats(1.0, 3.0)),
         near_radius=st.one_of(st.integers(0, 16).map(float), st.floats(0.0, 16.0)),
         near_step=st.sampled_from((0.5, 1.0, 1.5, 2.0)),
         near_exact=st.booleans(),
