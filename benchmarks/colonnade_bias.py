@@ -23,9 +23,10 @@ from ssffao.settings import Settings
 
 VARIANTS = {
     "default": {},
-    "old window (sector_scale 1)": {"sector_scale": 1.0},
+    "no split (lod_split 0)": {"lod_split": 0.0},
+    "old defaults (window 1, no split)": {"sector_scale": 1.0, "lod_split": 0.0},
     "no LOD": {"lod": False},
-    "far_spacing 0.5": {"far_spacing": 0.5},
+    "far_spacing 0.5, no split": {"far_spacing": 0.5, "lod_split": 0.0},
 }
 
 
@@ -46,7 +47,7 @@ def main(argv=None):
         ours = ambient_obscurance(g, s).visibility
         cpu = time.process_time() - t
         e = error_summary(dense, ours)
-        print(f"  {name:28s} e_A {100 * e['e_A']:.3f}%  bias {100 * e['bias']:+.3f}  "
+        print(f"  {name:34s} e_A {100 * e['e_A']:.3f}%  bias {100 * e['bias']:+.3f}  "
               f"CPU {cpu:.1f} s")
         if name == "default":
             out = Path(args.out)
