@@ -5,7 +5,8 @@ dense march with the same directions, as numbers and as a heat map.
 
 Prints e_A and the bias (in visibility) of ours minus dense for the default settings and
 the one-setting variations of docs/accuracy.md ("The over-occlusion behind columns"),
-and writes ``colonnade-ours-minus-dense.png`` (red: ours darker than dense).
+and writes the heat maps ``colonnade-ours-minus-dense.png`` (the old defaults: window 1, no
+split) and ``colonnade-split-minus-dense.png`` (the defaults); red: ours darker than dense.
 """
 
 from __future__ import annotations
@@ -29,6 +30,10 @@ VARIANTS = {
     "far_spacing 0.5, no split": {"far_spacing": 0.5, "lod_split": 0.0},
 }
 
+#: the heat maps written: the old defaults (the over-occlusion) and the defaults
+IMAGES = {"old defaults (window 1, no split)": "colonnade-ours-minus-dense.png",
+          "default": "colonnade-split-minus-dense.png"}
+
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -49,11 +54,11 @@ def main(argv=None):
         e = error_summary(dense, ours)
         print(f"  {name:34s} e_A {100 * e['e_A']:.3f}%  bias {100 * e['bias']:+.3f}  "
               f"CPU {cpu:.1f} s")
-        if name == "default":
+        if name in IMAGES:
             out = Path(args.out)
             out.mkdir(parents=True, exist_ok=True)
-            save_error_heatmap(out / "colonnade-ours-minus-dense.png", dense, ours, limit=0.1,
-                               title=f"colonnade {w}x{h}: ours N={args.directions} "
+            save_error_heatmap(out / IMAGES[name], dense, ours, limit=0.1,
+                               title=f"colonnade {w}x{h}: ours N={args.directions} ({name}) "
                                      f"minus dense N={args.directions}")
 
 
