@@ -14,8 +14,9 @@ multiplications; the end point ``S = Sigma / n`` is formed only for a raise.
 from __future__ import annotations
 
 import numba
+import numpy as np
 
-from .config import IR_INLINE
+from .config import INLINE, IR_INLINE
 from .memory import load_i64
 from .proxy import sector_sums
 from .schedule import half_width, level_run
@@ -24,7 +25,7 @@ from .slices import PREV_POINT, PREV_SKIRT, raise_interval
 __all__ = ["far_march"]
 
 
-@numba.njit(**IR_INLINE)
+@numba.njit(**INLINE)
 def _splits(px, mc, lv, bi, sigma, s_p, line):
     """Whether the bin of level ``lv`` at boundary index ``bi`` is sampled as its two
     halves (:func:`ssffao.reference.farfield.split_bins`): both halves, bins of level
@@ -76,7 +77,7 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     p_g = pa * ga + pb * gb
     p_t = pa * ta + pb * tb
     p_v = pa * va + pb * vb
-    level = 0
+    level = np.int64(0)      # not a literal: _splits then compiles once
     size = b0
     idx = x // b0
     d_int = 0.0
