@@ -141,6 +141,19 @@ def test_sixty_decades_in_one_buffer():
     M.run_case(M.Case("1e-30 .. 1e30", lambda: (g, M.small_settings())), {}, m)
 
 
+@pytest.mark.xfail(strict=True, reason="known: twelve decades of depth per pixel (1e-6 .. "
+                   "1e6) with a narrow sector window (sector_scale 0 or 0.25): fast and "
+                   "reference differ by 8e-4 (a horizon test at a near-tie rounds the other "
+                   "way in the fast path's division-free form); docs/accuracy.md")
+@pytest.mark.parametrize("window", [0.0, 0.25])
+def test_twelve_decades_with_a_narrow_window(window):
+    rng = np.random.default_rng(1)
+    g = GBuffer(10.0 ** rng.uniform(-6, 6, (12, 16)), M.perspective(12, 16))
+    m = M.Measured("depth range, narrow window")
+    M.run_case(M.Case("seed 1, perspective", lambda: (
+        g, M.small_settings(radius=1.0, sector_scale=window))), {}, m)
+
+
 def test_normals_facing_away_agree():
     """Normals facing away are bent into view (gbuffer._face_the_viewer) before either
     path reads them; without that the two differed by up to 0.3."""
