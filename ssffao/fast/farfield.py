@@ -26,27 +26,27 @@ __all__ = ["far_march"]
 
 
 @numba.njit(**INLINE)
+def _bin_sums(px, mc, lv, bi, sigma, s_p, line):
+    """Window sums ``(sum a, sum b, n)`` of the bin of level ``lv`` at boundary index
+    ``bi`` (:func:`ssffao.reference.farfield.bin_samples`): the window of the bin centre's
+    distance ``ahead + B_l / 2``."""
+    size = mc.b0 << lv
+    ahead = sigma * (bi * size - s_p)
+    return sector_sums(px.data, load_i64(px.off, lv), load_i64(px.nb, lv), px.n_lines, line,
+                       (bi if sigma > 0 else bi - 1) - load_i64(px.k0, lv),
+                       half_width(ahead + size / 2.0, mc.hw_scale))
+
+
+@numba.njit(**INLINE)
 def _splits(px, mc, lv, bi, sigma, s_p, line):
     """Whether the bin of level ``lv`` at boundary index ``bi`` is sampled as its two
     halves (:func:`ssffao.reference.farfield.split_bins`): both halves, bins of level
     ``lv - 1`` at boundary indices ``2 bi`` and ``2 bi + sigma``, have data in their own
     sector windows and their mean depths ``b`` differ by more than ``mc.split`` times."""
-    size = mc.b0 << (lv - 1)
-    base = load_i64(px.off, lv - 1)
-    nb = load_i64(px.nb, lv - 1)
-    k0 = load_i64(px.k0, lv - 1)
-    c0 = 2 * bi
-    c1 = c0 + sigma
-    a0 = sigma * (c0 * size - s_p)
-    a1 = sigma * (c1 * size - s_p)
-    _, b0s, n0 = sector_sums(px.data, base, nb, px.n_lines, line,
-                             (c0 if sigma > 0 else c0 - 1) - k0,
-                             half_width(a0 + size / 2.0, mc.hw_scale))
+    _, b0s, n0 = _bin_sums(px, mc, lv - 1, 2 * bi, sigma, s_p, line)
     if n0 == 0:
         return False
-    _, b1s, n1 = sector_sums(px.data, base, nb, px.n_lines, line,
-                             (c1 if sigma > 0 else c1 - 1) - k0,
-                             half_width(a1 + size / 2.0, mc.hw_scale))
+    _, b1s, n1 = _bin_sums(px, mc, lv - 1, 2 * bi + sigma, sigma, s_p, line)
     if n1 == 0:
         return False
     d0 = b0s / n0
@@ -72,7 +72,6 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     tlen = dirc.tlen
     b0 = mc.b0
     n_lev = mc.n_levels
-    nl = px.n_lines
     ga, gb = hs * va - hc * ta, hs * vb - hc * tb
     p_g = pa * ga + pb * gb
     p_t = pa * ta + pb * tb
@@ -95,7 +94,6 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
         run = level_run(idx, size, sigma, s_p, mc.ratio) if level + 1 < n_lev else 1 << 62
         k0 = load_i64(px.k0, level)
         nb = load_i64(px.nb, level)
-        base = load_i64(px.off, level)
         for j in range(run):
             x = idx * size
             kk = (idx if sigma > 0 else idx - 1) - k0
@@ -111,12 +109,8 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
                 while lv > 0 and mc.split > 0.0 and _splits(px, mc, lv, bi, sigma, s_p, line):
                     lv -= 1
                     bi = 2 * bi
-                sz = b0 << lv
-                ahead_b = sigma * (bi * sz - s_p)
-                sum_a, sum_b, cnt = sector_sums(
-                    px.data, load_i64(px.off, lv), load_i64(px.nb, lv), nl, line,
-                    (bi if sigma > 0 else bi - 1) - load_i64(px.k0, lv),
-                    half_width(ahead_b + sz / 2.0, mc.hw_scale))
+                ahead_b = sigma * (bi * (b0 << lv) - s_p)
+                sum_a, sum_b, cnt = _bin_sums(px, mc, lv, bi, sigma, s_p, line)
                 n += 1
                 if cnt == 0:
                     kind = PREV_SKIRT

@@ -36,7 +36,22 @@ from .schedule import FarSchedule, sector_half_width
 from .schedule import footprint_edge
 from .slices import HorizonState, horizon_update, orientation_of
 
-__all__ = ["far_field", "split_bins"]
+__all__ = ["far_field", "split_bins", "bin_samples"]
+
+
+def bin_samples(proxy: Proxy, line, level, k, s_p, settings: Settings):
+    """The sample of bin ``k`` of level ``level`` (arrays, one entry per receiver: its line
+    and ``s_P``): the sector average over the window of the bin centre's distance
+    ``r = |(k + 1/2) B_l - s_P|``. Returns ``points (n, 2)`` (unmirrored) and ``ok (n,)``."""
+    pts = np.zeros((len(k), 2))
+    ok = np.zeros(len(k), bool)
+    for lv in np.unique(level):
+        i = np.nonzero(level == lv)[0]
+        lvl = proxy.levels[lv]
+        r = np.abs((k[i] + 0.5) * lvl.size - s_p[i])
+        pts[i], ok[i] = sector_average(lvl, line[i], k[i] - lvl.k0,
+                                       sector_half_width(r, settings))
+    return pts, ok
 
 
 def split_bins(proxy: Proxy, line, level, k, s_p, sigma: int, settings: Settings, take):
@@ -59,22 +74,15 @@ def split_bins(proxy: Proxy, line, level, k, s_p, sigma: int, settings: Settings
     lv = np.asarray(level)[rec].astype(np.int64)
     kk = np.asarray(k)[rec].astype(np.int64)
     if settings.lod and settings.lod_split > 0:
+        fresh = np.ones(len(rec), bool)          # leaves not tested yet
         while True:
-            cand = np.nonzero(lv > 0)[0]
-            split = np.zeros(len(cand), bool)
-            for lvl in np.unique(lv[cand]):
-                sel = cand[lv[cand] == lvl]
-                fine = proxy.levels[lvl - 1]
-                size = b0 * 2.0 ** (lvl - 1)
-                depth, ok = [], np.ones(len(sel), bool)
-                for child in (2 * kk[sel], 2 * kk[sel] + 1):
-                    r = np.abs((child + 0.5) * size - s_p[rec[sel]])
-                    pts, good = sector_average(fine, line[rec[sel]], child - fine.k0,
-                                               sector_half_width(r, settings))
-                    depth.append(pts[:, 1])
-                    ok &= good
-                hi, lo = np.maximum(*depth), np.minimum(*depth)
-                split[np.searchsorted(cand, sel)] = ok & (hi > settings.lod_split * lo)
+            cand = np.nonzero(fresh & (lv > 0))[0]
+            r_c = rec[cand]
+            (p0, ok0), (p1, ok1) = (
+                bin_samples(proxy, line[r_c], lv[cand] - 1, 2 * kk[cand] + c, s_p[r_c],
+                            settings) for c in (0, 1))
+            hi, lo = np.maximum(p0[:, 1], p1[:, 1]), np.minimum(p0[:, 1], p1[:, 1])
+            split = ok0 & ok1 & (hi > settings.lod_split * lo)
             if not split.any():
                 break
             parent = cand[split]
@@ -85,13 +93,13 @@ def split_bins(proxy: Proxy, line, level, k, s_p, sigma: int, settings: Settings
             rec = np.concatenate([rec[keep], rec[parent], rec[parent]])
             lv = np.concatenate([lv[keep], lv[parent] - 1, lv[parent] - 1])
             kk = np.concatenate([kk[keep], near, far])
+            fresh = np.r_[np.zeros(keep.sum(), bool), np.ones(2 * len(parent), bool)]
     # march order within each receiver: by the distance of the bin's near boundary
     size = b0 * 2.0 ** lv
     ahead = sigma * ((kk + (0 if sigma > 0 else 1)) * size - s_p[rec])
     order = np.lexsort((ahead, rec))
     rec, lv, kk = rec[order], lv[order], kk[order]
-    first = np.r_[0, np.nonzero(np.diff(rec))[0] + 1]
-    rank = np.arange(len(rec)) - np.repeat(first, np.diff(np.r_[first, len(rec)]))
+    rank = np.arange(len(rec)) - np.searchsorted(rec, rec)   # position within the receiver
     n = len(take)
     leaves = []
     for t in range(int(rank.max()) + 1 if len(rank) else 0):
@@ -130,13 +138,9 @@ def far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonState, pro
             s_c = (kt + 0.5) * size
             sample = np.zeros((n, 2))
             ok = np.zeros(n, bool)
-            for lv in np.unique(lev[has]):
-                lvl = proxy.levels[lv]
-                idx = np.nonzero(has & (lev == lv))[0]
-                pts, good = sector_average(lvl, line[idx], kt[idx] - lvl.k0,
-                                           sector_half_width(np.abs(s_c[idx] - s_p[idx]),
-                                                             settings))
-                sample[idx], ok[idx] = pts, good
+            idx = np.nonzero(has)[0]
+            sample[idx], ok[idx] = bin_samples(proxy, line[idx], lev[idx], kt[idx], s_p[idx],
+                                               settings)
             if sigma < 0:
                 sample[:, 0] *= -1
             horizon_update(state, sample, ok, settings.falloff_fn,
