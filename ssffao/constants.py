@@ -34,6 +34,9 @@ name                     value              unit                 float32 port
 ``CLIP_EPS``             ``1e-9``           fraction of ``QS``   not measured; ``1 - 1e-9`` is 1 in
                                                                  float32, so the guard at the
                                                                  segment's far end vanishes
+``EDGE_EPS``             ``1e-9``           rad (persp.),        not measured; a bin's sample on its
+                                            relative (ortho.)    ray is off it by rounding: a few
+                                                                 ulp, about ``1e-6`` in float32
 ``NARROW_INTERVAL``      ``0.05``           rad                  the same (a choice of the
                                                                  quadrature, not a guard)
 ``NARROW_SIN``           ``sin(0.05)``      1                    the same, rounded to float32
@@ -99,6 +102,7 @@ import numpy as np
 
 __all__ = [
     "HULL_TOL", "GRID_EPS", "CROSSING_RATE_MIN", "EXIT_DISTANCE_MIN", "LATTICE_MERGE", "CLIP_EPS",
+    "EDGE_EPS",
     "NARROW_INTERVAL", "NARROW_SIN", "K2_NEGLIGIBLE", "LEVEL_RUN_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
     "FOCAL_RANGE", "ASPECT_LIMIT", "ORTHO_PIXEL_RANGE", "UP_PARALLEL",
     "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
@@ -134,6 +138,12 @@ LATTICE_MERGE = 1e-9
 #: A far-field clip closer than this fraction of the segment ``QS`` to either of its ends
 #: is no clip (the moved end point would coincide with an end to rounding).
 CLIP_EPS = 1e-9
+
+#: A far-field sample within this angle (rad; orthographic: this fraction of its ``a``) of
+#: its bin's near-edge view ray lies on the ray, and its raise is not clipped: the sample
+#: is then the bin's first sample itself (one line, the first sample the highest), and the
+#: clip's ``lam`` near 1 would decide by rounding (docs/ALGORITHM.md 2.6).
+EDGE_EPS = 1e-9
 
 #: Raised intervals narrower than this (rad) get one quadrature node, and their angle
 #: comes from the arcsine series (error below 1e-12) instead of ``atan2``.

@@ -41,9 +41,9 @@ class Settings:
         ``far_spacing * 2 pi r / N``.
     sector_scale : float
         Sector window across lines relative to ``2 pi r / N``; 0 uses the receiver's line
-        alone (no sector averaging). The default 0.5, half the sector's width, measured
-        more accurate than the full width (1) on every benchmark scene and size
-        (docs/accuracy.md, "The sector window's width").
+        alone (no sector averaging). The default 0.25, a quarter of the sector's width,
+        measured more accurate than the full width (1) and the half (0.5) on every
+        benchmark scene and size (docs/accuracy.md, "The sector window's width").
     lod_split : float
         With LOD, a coarse far-field bin is sampled as its two halves (and each half in
         turn, down to level 0) where the halves' sector-averaged depths differ by more
@@ -103,7 +103,7 @@ class Settings:
     view_tilt_deg: float = 15.0
     lod: bool = True
     far_spacing: float = 1.0
-    sector_scale: float = 0.5
+    sector_scale: float = 0.25
     lod_split: float = 1.2
     near_radius: float = 16.0
     near_step: float = 1.0

@@ -156,3 +156,56 @@ def test_fast_closed_form_equals_reference_end_to_end():
         mid = ref_ao(g, s.replace(piece_integral="midpoint"), method=method).obscurance
         assert np.nanmax(np.abs(a - b)) < 1e-12
         assert np.nanmax(np.abs(mid - b)) > 1e-5        # the closed form ran
+
+
+def _clipped_raise(delta, *, fast, far=3.0, radius=1.0):
+    """One far-field raise whose sample ``S`` (``far`` from the receiver, up the wall of a
+    step) lies ``delta`` rad beyond (``delta < 0``: before) its bin's near-edge view ray;
+    the previous point ``Q`` lies before the ray, near the receiver. Returns the
+    integral's increment (``delta = None``: the raise without a near edge)."""
+    from ssffao.camera import PerspectiveCamera
+    from ssffao.fast.constants import falloff_constants
+    cam = PerspectiveCamera(100, 100, 50, 50)
+    state = RS.HorizonState(*RS.receiver_frame(cam, 0.0, np.array([50.0]), np.array([50.0]),
+                                               np.array([5.0]), np.array([[0.0, 0.0, 1.0]])))
+    p, v, t = state.p[0], state.v[0], state.t[0]
+    q = p + 0.1 * t + 0.03 * v
+    s = p + far * (t + v)
+    ang = math.atan2(s[1], s[0]) + (delta or 0.0)    # beyond the ray: a smaller angle
+    edge = np.array([math.cos(ang), math.sin(ang)])
+    f = make_falloff("rational", radius)
+    if fast:
+        fo, _keep = falloff_constants(f)
+        w = s - p
+        fr = (p[0], p[1], v[0], v[1], t[0], t[1], state.c[0], state.s[0])
+        return FS.raise_interval(fr, state.h[0, 0], state.h[0, 1], s[0], s[1], w @ v, w @ t,
+                                 RS.PREV_POINT, q[0], q[1], delta is not None, edge[0],
+                                 edge[1], True, False, fo, -1)[0]
+    state.prev[0] = q
+    state.prev_kind[0] = RS.PREV_POINT
+    RS.horizon_update(state, s[None], np.array([True]), f, closed_form=True,
+                      near_edge=None if delta is None else edge[None])
+    return float(state.integral[0])
+
+
+@pytest.mark.parametrize("far", [3.0, 3e6])
+def test_a_sample_on_its_near_edge_ray_is_not_clipped(far):
+    # a bin's first sample as its sample (one line, the first sample the highest) lies on
+    # the near-edge view ray, and rounding puts it a hair to either side; far from a
+    # receiver whose previous point is near, the clip's lam is then 1 - 1e-8 or so, and a
+    # clip decided by lam alone jumped from the whole segment to almost none of it (fast and
+    # reference differed by 8e-4 in A on a buffer of twelve decades of depth)
+    radius = far
+    whole = _clipped_raise(0.0, fast=False, far=far, radius=radius)
+    assert whole > 1e-3
+    # on the ray the wall below Q still counts: at most what no clip gives
+    assert 0.5 < whole / _clipped_raise(None, fast=False, far=far, radius=radius) <= 1.0
+    for delta in (0.0, 1e-15, -1e-15, 1e-13, -1e-13, 1e-11, -1e-11):
+        ref = _clipped_raise(delta, fast=False, far=far, radius=radius)
+        fast = _clipped_raise(delta, fast=True, far=far, radius=radius)
+        assert abs(fast - ref) < 1e-13 * whole
+        assert abs(ref - whole) < 1e-6 * whole, (delta, ref, whole)
+    # beyond the ray, only the segment past it is exposed: less occlusion
+    clipped = _clipped_raise(1e-3, fast=False, far=far, radius=radius)
+    assert clipped < 0.9 * whole
+    assert abs(_clipped_raise(1e-3, fast=True, far=far, radius=radius) - clipped) < 1e-13

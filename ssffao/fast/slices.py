@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from ..falloff import RATIONAL, TABLE, falloff_named, table_position
-from ..reference.slices import (CLIP_EPS, K2_NEGLIGIBLE, NARROW_SIN, PREV_NONE, PREV_POINT,  # noqa: F401
+from ..reference.slices import (CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE, NARROW_SIN, PREV_NONE, PREV_POINT,  # noqa: F401
                                 PREV_SKIRT, directions, orientation_of, t_axis)
 from .config import INLINE, JIT, PARALLEL
 from .memory import load_f64
@@ -462,9 +462,13 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             if persp:
                 lam = -(q0a * eb - q0b * ea) / (e0 * eb - e1 * ea)
                 wall_a, wall_b = ea, eb            # a direction: its length cancels
+                # S on the ray (the bin's first sample): lam is 1 but for rounding
+                off = abs(sa * eb - sb * ea) > EDGE_EPS * math.sqrt(
+                    (sa * sa + sb * sb) * (ea * ea + eb * eb))
             else:
                 lam = (ea - q0a) / e0
-            if lam > CLIP_EPS and lam < 1.0 - CLIP_EPS:
+                off = abs(sa - ea) > EDGE_EPS * (abs(sa) + abs(ea))
+            if off and lam > CLIP_EPS and lam < 1.0 - CLIP_EPS:
                 q0a, q0b = q0a + lam * e0, q0b + lam * e1
         xa, xb = q0a - pa, q0b - pb
         xc, xs = xa * va + xb * vb, xa * ta + xb * tb

@@ -87,7 +87,7 @@ import math
 import numpy as np
 
 from ..camera import Camera
-from ..constants import CLIP_EPS, K2_NEGLIGIBLE, NARROW_INTERVAL, NARROW_SIN  # noqa: F401
+from ..constants import CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE, NARROW_INTERVAL, NARROW_SIN  # noqa: F401
 from ..falloff import RATIONAL
 
 __all__ = [
@@ -302,14 +302,24 @@ class HorizonState:
 
 
 def _clip_to_footprint(q0, s, edge, kind, perspective):
-    """Move ``q0`` along the segment ``q0 -> s`` to where it meets the view ray ``edge``."""
+    """Move ``q0`` along the segment ``q0 -> s`` to where it meets the view ray ``edge``.
+
+    A sample ``s`` on the ray (within ``EDGE_EPS``: the angle between them, perspective;
+    the fraction of ``a``, orthographic) is the bin's first sample itself, and is not
+    clipped: its ``lam`` is 1 but for rounding, which must not decide (docs/ALGORITHM.md
+    2.6)."""
     e = s - q0
     with np.errstate(divide="ignore", invalid="ignore"):
         if perspective:
             lam = -_cross(q0, edge) / _cross(e, edge)
+            off = np.abs(_cross(s, edge)) > EDGE_EPS * np.sqrt(
+                np.sum(s * s, -1) * np.sum(edge * edge, -1))
         else:
             lam = (edge[:, 0] - q0[:, 0]) / e[:, 0]
-    clip = (kind == PREV_POINT) & np.isfinite(lam) & (lam > CLIP_EPS) & (lam < 1 - CLIP_EPS)
+            off = np.abs(s[:, 0] - edge[:, 0]) > EDGE_EPS * (np.abs(s[:, 0]) +
+                                                             np.abs(edge[:, 0]))
+    clip = ((kind == PREV_POINT) & off & np.isfinite(lam) & (lam > CLIP_EPS)
+            & (lam < 1 - CLIP_EPS))
     out = q0.copy()
     out[clip] = q0[clip] + lam[clip, None] * e[clip]
     return out

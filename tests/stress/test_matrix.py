@@ -141,10 +141,9 @@ def test_sixty_decades_in_one_buffer():
     M.run_case(M.Case("1e-30 .. 1e30", lambda: (g, M.small_settings())), {}, m)
 
 
-@pytest.mark.xfail(strict=True, reason="known: twelve decades of depth per pixel (1e-6 .. "
-                   "1e6) with a narrow sector window (sector_scale 0 or 0.25): fast and "
-                   "reference differ by 8e-4 (a horizon test at a near-tie rounds the other "
-                   "way in the fast path's division-free form); docs/accuracy.md")
+# A bin's sample on its own near-edge view ray, put a hair to either side by rounding,
+# made the clipped raise jump (fast and reference differed by 8e-4 here before the clip
+# was made continuous; tests/test_raise_integral.py has the case in isolation)
 @pytest.mark.parametrize("window", [0.0, 0.25])
 def test_twelve_decades_with_a_narrow_window(window):
     rng = np.random.default_rng(1)
