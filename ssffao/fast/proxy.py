@@ -3,10 +3,11 @@ bins and every LOD level of that line, in one pass) and per bin column (running 
 
 Mirrors :mod:`ssffao.reference.proxy` (the math is documented there). The sampling kernel
 reads the running sums in one flat float64 array ``data`` of rows ``(sum a, sum b,
-count, h_full)``: row ``off[l] + k * (n_lines + 1) + i`` holds the sums over lines
-``0 .. i - 1`` of bin ``k`` of level ``l`` (``i = 0 .. n_lines``), so one sector average
-reads two rows of one bin's column, and receivers of neighbouring lines read neighbouring
-rows.
+count, h_full)``: row ``off[l] + i * nb[l] + k`` holds the sums over lines ``0 .. i - 1``
+of bin ``k`` of level ``l`` (``i = 0 .. n_lines``). The rows of one line's bins are
+consecutive, so a receiver marching along its line reads memory in order (two streams, the
+window's two ends, per level), which the cache's prefetcher follows; with the bins of one
+column consecutive instead, every step of a march was a cache miss.
 :func:`build_proxy` returns the reference's :class:`~ssffao.reference.proxy.Proxy`
 (per-level points, valid flags, supports, sums and counts) for tests and porters.
 """
@@ -153,7 +154,7 @@ def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, 
 
 @numba.njit(**PARALLEL)
 def _running_sums(points, valid, level_off, level_nb, data_off, data):
-    """Row ``data_off[l] + k * (n_lines + 1) + i`` of ``data`` = ``(sum a, sum b, count)``
+    """Row ``data_off[l] + i * nb[l] + k`` of ``data`` = ``(sum a, sum b, count)``
     over lines ``< i`` of bin ``k`` of level ``l``, and in its last column the largest half-width
     ``h`` for which lines ``i - h .. i + h`` all have data (``-1``: line ``i`` has none)."""
     n_lines = points.shape[0]
@@ -163,8 +164,8 @@ def _running_sums(points, valid, level_off, level_nb, data_off, data):
         while level + 1 < level_off.shape[0] and level_off[level + 1] <= col:
             level += 1
         k = col - level_off[level]
-        stride = 1                      # rows of one column are consecutive
-        base = data_off[level] + k * (n_lines + 1)
+        stride = level_nb[level]        # rows of one line are consecutive
+        base = data_off[level] + k
         sum_a = 0.0
         sum_b = 0.0
         count = 0.0
@@ -269,7 +270,7 @@ def running_sums(level: ProxyLevel) -> ProxyLevel:
     data = np.empty(((nl + 1) * nb, 4))
     _running_sums(np.ascontiguousarray(level.points), np.ascontiguousarray(level.valid),
                   np.zeros(1, np.int64), np.array([nb], np.int64), np.zeros(1, np.int64), data)
-    data = data.reshape(nb, nl + 1, 4).transpose(1, 0, 2)
+    data = data.reshape(nl + 1, nb, 4)
     level.sums = np.ascontiguousarray(data[..., :2])
     level.counts = np.ascontiguousarray(data[..., 2].astype(np.int64))
     return level
@@ -287,16 +288,16 @@ def sector_sums(data, base, nb, nl, line, k, h):
     finds (a window with data everywhere stays so when it shrinks)."""
     if line < 0 or line >= nl or k < 0 or k >= nb:
         return 0.0, 0.0, 0
-    row = base + k * (nl + 1) + line
-    lo = 4 * (row - h)
-    hi = 4 * (row + h + 1)
+    row = base + line * nb + k
+    lo = 4 * (row - h * nb)
+    hi = 4 * (row + (h + 1) * nb)
     if line - h < 0 or line + h >= nl or load_f64(data, hi + 2) - load_f64(data, lo + 2) != 2 * h + 1:
         h_full = int(load_f64(data, 4 * row + 3))
         if h_full < 0:
             return 0.0, 0.0, 0
         if h_full < h:
             h = h_full
-        lo = 4 * (row - h)
-        hi = 4 * (row + h + 1)
+        lo = 4 * (row - h * nb)
+        hi = 4 * (row + (h + 1) * nb)
     return (load_f64(data, hi) - load_f64(data, lo),
             load_f64(data, hi + 1) - load_f64(data, lo + 1), 2 * h + 1)
