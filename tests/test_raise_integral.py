@@ -209,3 +209,28 @@ def test_a_sample_on_its_near_edge_ray_is_not_clipped(far):
     clipped = _clipped_raise(1e-3, fast=False, far=far, radius=radius)
     assert clipped < 0.9 * whole
     assert abs(_clipped_raise(1e-3, fast=True, far=far, radius=radius) - clipped) < 1e-13
+
+
+@pytest.mark.parametrize("offset", [1e-18, 1e-12, 1e-6])
+def test_closed_form_where_a_piece_ends_along_the_line(offset):
+    # a piece ending along its occluder's line (the rays turn from V to -e), the line
+    # passing within ``offset`` of P (the case of a buffer of sixty decades of depth):
+    # S_b = sin^2 psi_b is 0 but for rounding and Delta S cancels S_a in
+    # log((S_b + k^2) / (S_a + k^2)); 1 + y rounded to 0 or below gave nan (both paths)
+    e = np.array([0.03683657095725274, -0.002744355649993615])
+    n = np.array([-e[1], e[0]]) / np.linalg.norm(e)
+    x = -e + offset * n
+    ua = np.array([1.0, 3.472262251531484e-10])
+    ub = -e / np.linalg.norm(e)
+    t0, t1 = math.atan2(ua[1], ua[0]), math.atan2(ub[1], ub[0])
+    w = t1 - t0
+    c, s, radius = 0.04670993664975759, 0.6269719071604355, 512.0
+    one = np.ones(1)
+    ref = float(RS.line_integral_rational(ua[None], ub[None], w * one, c * one, s * one,
+                                          x[None], e[None], radius)[0])
+    fast = FS._rational_line(c, s, ua[0], ua[1], ub[0], ub[1], w, x[0], x[1], e[0], e[1],
+                             1.0 / radius)
+    want = _brute(t0, t1, c, s, x, e, radius)
+    assert math.isfinite(ref) and math.isfinite(fast), (ref, fast)
+    assert abs(ref - want) < 1e-9 * _scale(t0, w, c, s), (ref, want)
+    assert abs(fast - ref) < 1e-12 * _scale(t0, w, c, s)

@@ -254,8 +254,15 @@ def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
     if k2 > 1.0:
         i_sin = d_s - k2 * _log1p(d_s / (sa * sa * ie2 + k2))
     elif k2 > 0.0:
-        # k^2 <= 1: the rounding of 1 + y costs at most k^2 ulp here, no correction needed
-        i_sin = d_s - k2 * math.log(1.0 + d_s / (sa * sa * ie2 + k2))
+        # k^2 <= 1: the rounding of 1 + y costs at most k^2 ulp here, no correction needed;
+        # where S_b is near 0 (a piece ending along the line) 1 + y = (S_b + k^2) /
+        # (S_a + k^2) comes from S_b itself: Delta S cancels S_a there, and a 1 + y rounded
+        # to 0 or below gave inf or nan
+        y = d_s / (sa * sa * ie2 + k2)
+        if y > -0.5:
+            i_sin = d_s - k2 * math.log(1.0 + y)
+        else:
+            i_sin = d_s - k2 * math.log((sb * sb * ie2 + k2) / (sa * sa * ie2 + k2))
     else:
         i_sin = d_s
     cos2p = (ec * ec - es * es) * ie2

@@ -400,7 +400,14 @@ def line_integral_rational(ua, ub, width, c, s, x, e, radius):
         int_s = (width - (ca * cb - sa * sb) * ie2 * sw) / 2
         d_s = sw * ((sa * cb + ca * sb) * ie2)
         i_cos = (1.0 + 2.0 * k2) * j - 2.0 * int_s
-        i_sin = np.where(k2 > 0.0, d_s - k2 * np.log1p(d_s / (sa * sa * ie2 + k2)), d_s)
+        # log((S_b + k^2) / (S_a + k^2)) as log1p of Delta S / (S_a + k^2), which keeps a
+        # narrow piece's precision; where that ratio is small (S_b near 0: a piece ending
+        # along the line, where Delta S cancels S_a) from S_b itself (1 + y rounded to 0
+        # or below gave inf or nan)
+        sa2, sb2 = sa * sa * ie2, sb * sb * ie2
+        y = d_s / (sa2 + k2)
+        lg = np.where(y > -0.5, np.log1p(y), np.log((sb2 + k2) / (sa2 + k2)))
+        i_sin = np.where(k2 > 0.0, d_s - k2 * lg, d_s)
     cos2p = (e[:, 0] * e[:, 0] - e[:, 1] * e[:, 1]) * ie2
     sin2p = 2.0 * e[:, 0] * e[:, 1] * ie2
     a1 = (c * sin2p - s * cos2p) / 2

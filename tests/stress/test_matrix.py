@@ -131,12 +131,29 @@ def test_depth_beyond_one_float64_scale_is_refused():
             combine.ambient_obscurance(g, M.small_settings())
 
 
-@pytest.mark.xfail(strict=True, reason="known: depths over 60 decades in one buffer (1e-30 .. "
-                   "1e30): the fast path and the reference disagree by up to 1 (the "
-                   "reference's slice normalisation meets 0 / 0); docs/stability.md")
-def test_sixty_decades_in_one_buffer():
+def _sixty_decades():
     rng = np.random.default_rng(30)
-    g = GBuffer(10.0 ** rng.uniform(-30, 30, (10, 14)), M.perspective(10, 14))
+    return GBuffer(10.0 ** rng.uniform(-30, 30, (10, 14)), M.perspective(10, 14))
+
+
+def test_sixty_decades_in_one_buffer_give_finite_obscurance():
+    """Both paths return finite values in [0, 1]. The closed-form raise integral once
+    returned nan here at 14 pixels in both: a piece ending along its occluder's line
+    (``sin psi_b`` near 0) rounded ``1 + y`` of ``log((S_b + k^2) / (S_a + k^2))`` to
+    0 or below."""
+    g = _sixty_decades()
+    for combine in (M.fcombine, M.rcombine):
+        r = combine.ambient_obscurance(g, M.small_settings())
+        M._check_range(r.obscurance, combine.__name__)
+        M._check_range(r.far, combine.__name__)
+
+
+@pytest.mark.xfail(strict=True, reason="known: depths over 60 decades in one buffer (1e-30 .. "
+                   "1e30): fast and reference disagree by up to 1 in the near field, where a "
+                   "sample 1e13 away lies 1e-18 rad from V and the raise's pieces lose every "
+                   "digit; docs/stability.md")
+def test_sixty_decades_in_one_buffer():
+    g = _sixty_decades()
     m = M.Measured("sixty decades")
     M.run_case(M.Case("1e-30 .. 1e30", lambda: (g, M.small_settings())), {}, m)
 
