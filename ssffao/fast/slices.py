@@ -469,14 +469,18 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             if persp:
                 lam = -(q0a * eb - q0b * ea) / (e0 * eb - e1 * ea)
                 wall_a, wall_b = ea, eb            # a direction: its length cancels
-                # S on the ray (the bin's first sample): lam is 1 but for rounding
-                off = abs(sa * eb - sb * ea) > EDGE_EPS * math.sqrt(
-                    (sa * sa + sb * sb) * (ea * ea + eb * eb))
             else:
                 lam = (ea - q0a) / e0
-                off = abs(sa - ea) > EDGE_EPS * (abs(sa) + abs(ea))
-            if off and lam > CLIP_EPS and lam < 1.0 - CLIP_EPS:
-                q0a, q0b = q0a + lam * e0, q0b + lam * e1
+            if lam > CLIP_EPS and lam < 1.0 - CLIP_EPS:
+                # unless S is on the ray (the bin's first sample): lam is then 1 but for
+                # rounding (tested only for a clip that lam would take)
+                if persp:
+                    off = abs(sa * eb - sb * ea) > EDGE_EPS * math.sqrt(
+                        (sa * sa + sb * sb) * (ea * ea + eb * eb))
+                else:
+                    off = abs(sa - ea) > EDGE_EPS * (abs(sa) + abs(ea))
+                if off:
+                    q0a, q0b = q0a + lam * e0, q0b + lam * e1
         xa, xb = q0a - pa, q0b - pb
         xc, xs = xa * va + xb * vb, xa * ta + xb * tb
         if clip and (xc != 0.0 or xs != 0.0):
