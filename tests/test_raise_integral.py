@@ -158,11 +158,12 @@ def test_fast_closed_form_equals_reference_end_to_end():
         assert np.nanmax(np.abs(mid - b)) > 1e-5        # the closed form ran
 
 
-def _clipped_raise(delta, *, fast, far=3.0, radius=1.0):
+def _clipped_raise(delta, *, fast, far=3.0, radius=1.0, scalar=False):
     """One far-field raise whose sample ``S`` (``far`` from the receiver, up the wall of a
     step) lies ``delta`` rad beyond (``delta < 0``: before) its bin's near-edge view ray;
     the previous point ``Q`` lies before the ray, near the receiver. Returns the
-    integral's increment (``delta = None``: the raise without a near edge)."""
+    integral's increment (``delta = None``: the raise without a near edge); ``scalar``: by
+    the one-receiver reference."""
     from ssffao.camera import PerspectiveCamera
     from ssffao.fast.constants import falloff_constants
     cam = PerspectiveCamera(100, 100, 50, 50)
@@ -181,6 +182,13 @@ def _clipped_raise(delta, *, fast, far=3.0, radius=1.0):
         return FS.raise_interval(fr, state.h[0, 0], state.h[0, 1], s[0], s[1], w @ v, w @ t,
                                  RS.PREV_POINT, q[0], q[1], delta is not None, edge[0],
                                  edge[1], True, False, fo, -1)[0]
+    if scalar:
+        from ssffao.reference import one_receiver as O
+        hz = O.Horizon(tuple(p), tuple(v), tuple(t), float(state.c[0]), float(state.s[0]),
+                       tuple(state.h[0]), tuple(q), RS.PREV_POINT)
+        O.raise_interval(hz, tuple(s), True, f, closed_form=True,
+                         near_edge=None if delta is None else tuple(edge))
+        return hz.integral
     state.prev[0] = q
     state.prev_kind[0] = RS.PREV_POINT
     RS.horizon_update(state, s[None], np.array([True]), f, closed_form=True,
@@ -203,7 +211,9 @@ def test_a_sample_on_its_near_edge_ray_is_not_clipped(far):
     for delta in (0.0, 1e-15, -1e-15, 1e-13, -1e-13, 1e-11, -1e-11):
         ref = _clipped_raise(delta, fast=False, far=far, radius=radius)
         fast = _clipped_raise(delta, fast=True, far=far, radius=radius)
+        one = _clipped_raise(delta, fast=False, far=far, radius=radius, scalar=True)
         assert abs(fast - ref) < 1e-13 * whole
+        assert abs(one - ref) < 1e-13 * whole
         assert abs(ref - whole) < 1e-6 * whole, (delta, ref, whole)
     # beyond the ray, only the segment past it is exposed: less occlusion
     clipped = _clipped_raise(1e-3, fast=False, far=far, radius=radius)

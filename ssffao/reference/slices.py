@@ -496,9 +496,10 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
                    active=None, near_edge=None):
     """Update ``state`` with one sample per receiver.
 
-    The same update for one receiver, in scalars, is
-    :func:`ssffao.fast.slices.raise_interval` (docs/ALGORITHM.md gives it as pseudo-code,
-    with the weighting of the two pieces of a split interval).
+    The same update for one receiver, in scalars and step by step, is
+    :func:`ssffao.reference.one_receiver.raise_interval` (tested equal to this one; in
+    the fast path :func:`ssffao.fast.slices.raise_interval`). docs/ALGORITHM.md gives it
+    as pseudo-code, with the weighting of the two pieces of a split interval.
 
     Parameters
     ----------
