@@ -93,6 +93,7 @@ name                     value              unit                 float32 port
 ``STAGE_RTOL``           ``1e-12``          relative             not measured
 ``PLANE_RTOL``           ``1e-9``           relative             not measured (the check adds 64 ulp
                                                                  of the depth's own dtype)
+``SKIP_PREDICATE_RTOL``  ``1e-12``          relative             not measured (test kit only)
 =======================  =================  ===================  ====================================
 """
 
@@ -109,6 +110,7 @@ __all__ = [
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
     "AO_ATOL", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL", "PLANE_RTOL",
+    "SKIP_PREDICATE_RTOL",
 ]
 
 # -- sampling and geometry (both implementations) ---------------------------------------
@@ -258,3 +260,8 @@ STAGE_RTOL = 1e-12
 #: A G-buffer is a plane when its points lie within this relative distance of their
 #: best-fit plane.
 PLANE_RTOL = 1e-9
+
+#: The skips' slow predicates (:mod:`ssffao.reference.skips`): a view ray passing within
+#: this fraction of ``reach`` short of it, or a bin starting within this fraction of ``r``
+#: (at least this many px) before it, counts as out of reach (rounding, not a skip's error).
+SKIP_PREDICATE_RTOL = 1e-12

@@ -389,3 +389,48 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                proxy_steps_built=steps_built, proxy_steps_skipped=steps_total - steps_built,
                stopped_converged=0, seconds={k: round(v, 4) for k, v in clock.items()})
     return ObscuranceResult(a, a_far, sky, out)
+
+
+def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
+    """The reach skip's distances for orientation ``k``, per receiver and sense, as the
+    kernels compute them: for checking the skip against the reference's slow predicates
+    (:mod:`ssffao.reference.skips`), not used by :func:`ambient_obscurance`.
+
+    Returns ``(gbuffer, reach, rows, cols, t_reach, r_win)`` on the unit-scaled buffer
+    (:func:`ssffao.gbuffer.unit_scale`, as the kernels see it): ``reach`` the falloff's
+    support there (``inf``: the skip does not apply), receiver pixels ``rows, cols``, and
+    per receiver for senses ``+1, -1`` (shape ``(n, 2)``) ``t_reach`` (own line,
+    :func:`~ssffao.fast.skips.reach_own`) and ``r_win`` (sector windows,
+    :func:`~ssffao.fast.skips.reach_window`), pixels from the receiver."""
+    gbuffer, settings = unit_scale(gbuffer, settings)
+    rec = receivers(gbuffer)
+    f = settings.falloff_fn
+    reach = float(f.support) if f.finite_support else math.inf
+    cam = camera_constants(gbuffer.camera)
+    levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
+    mc = march_constants(settings, METHOD_CODES["ssffao"], levels_all, reach, False)
+    alpha_k = directions(settings.directions)[k]
+    grid = sweep_grid(gbuffer.shape, alpha_k)
+    ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)
+    thx, thy, tlen = t_axis_jit(cam, alpha_k)
+    c_i = _c_i(gbuffer.camera, alpha_k)
+    slope = window_slope(tlen, c_i, mc.hw_scale, mc.ratio)
+    q_first, q_step = _line_q(gbuffer.camera, alpha_k, grid)
+    s_lo, s_hi = grid.m0, grid.m0 + grid.n_steps
+    n = len(rec)
+    t_reach = np.empty((n, 2))
+    r_win = np.empty((n, 2))
+    for i in range(n):
+        u, v = rec.cols[i] + 0.5, rec.rows[i] + 0.5
+        line = int(math.floor(-u * sa_k + v * ca_k)) - grid.line0
+        s_p = u * ca_k + v * sa_k
+        for j, sense in enumerate((1.0, -1.0)):
+            rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v,
+                                             float(rec.depth[i]), *map(float, rec.normal[i]))
+            t_reach[i, j] = reach_own(fr, rho0, kappa, tlen, cam.persp, reach)
+            r_end = (s_hi - s_p) if sense > 0 else (s_p - s_lo)
+            hmax = half_width(r_end + mc.b0, mc.hw_scale) + 1
+            kmin, kmax = kappa_range(q_first, q_step, line - hmax, line + hmax, grid.n_lines)
+            r_win[i, j] = reach_window(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope,
+                                       mc.hw_scale, mc.b0, kmin, kmax)
+    return gbuffer, reach, rec.rows, rec.cols, t_reach, r_win

@@ -61,7 +61,7 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     multiple of ``B0``) along ``dirc.sigma``, continuing the near field's state.
 
     ``line``: the receiver's sweep line; ``rho0, kappa``: its in-plane ray; ``r_reach``:
-    the reach skip's distance (:func:`ssffao.fast.skips.reach_distance`; ``inf``: off):
+    the reach skip's distance (:func:`ssffao.fast.skips.reach_window`; ``inf``: off):
     the first bin starting at least this far from the receiver is the last one taken.
 
     Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop)``; ``stop`` is 1

@@ -1,6 +1,9 @@
 """The work skips of the fast path, each a proof that the skipped work cannot change the
-result (``Settings.skip_*``). The reference has no skips (it does all the work); a port
-checks its skips as the property suite does, skips on == skips off to rounding.
+result (``Settings.skip_*``). The reference has no skips (it does all the work), but
+states what each skip claims as a slow predicate (:mod:`ssffao.reference.skips`,
+enumerating what the skipped work would read); the property suite holds these bounds to
+them (``tests/property/test_prop_skip_predicates.py``) and checks skips on == skips off
+to rounding. A port checks its skips the same two ways.
 
 **Sky** (``skip_sky``): a sweep-line step whose sheet sample cannot touch a non-sky
 pixel is not sampled (:func:`sky_ranges`). Sky pixels are never receivers.
