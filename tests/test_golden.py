@@ -3,10 +3,18 @@ names the first stage, case, array and index that differ."""
 
 from __future__ import annotations
 
+import inspect
+import re
+import sys
+import textwrap
+
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
+from ssffao.cli import main as cli_main
 from ssffao.porting import golden as G
+from ssffao.reference import dense, schedule, slices
 from ssffao.reference.combine import ambient_obscurance as reference_ao
 
 CASES = list(G.CASES)
@@ -136,9 +144,8 @@ def test_write_is_deterministic(tmp_path):
 def test_the_vectors_cli_exports_and_checks(tmp_path):
     """`ssffao vectors export` writes a set that `ssffao vectors check` accepts, and a
     port whose AO is zeroed fails with the case and array named."""
-    from click.testing import CliRunner
-    from ssffao.cli import main
     runner = CliRunner()
+    main = cli_main
     gold = tmp_path / "gold"
     r = runner.invoke(main, ["vectors", "export", str(gold), "--case", "plane"])
     assert r.exit_code == 0, r.output
@@ -156,3 +163,132 @@ def test_the_vectors_cli_exports_and_checks(tmp_path):
     assert "case 'plane', stage '6 combination', array 'ao'" in r.output
     r = runner.invoke(main, ["vectors", "check", str(port), str(port)])
     assert r.exit_code != 0 and "no manifest.json" in r.output
+
+
+# -- planted porting bugs -----------------------------------------------------------------
+
+def plant(monkeypatch, owner, name, old, new, count=1):
+    """Plant a bug in the NumPy reference for the rest of a test: ``owner.name`` (a module's
+    function or a class's method) recompiled from its own source with ``old`` replaced by
+    ``new`` (``old`` must occur ``count`` times), and bound wherever the original is bound
+    (the class, or every ``ssffao`` module that holds it under that name)."""
+    orig = inspect.getattr_static(owner, name)
+    src = textwrap.dedent(inspect.getsource(orig))
+    assert src.count(old) == count, f"{orig.__qualname__}: {old!r} occurs {src.count(old)} times"
+    module = sys.modules[orig.__module__]
+    scope = {}
+    exec(compile(src.replace(old, new), f"<planted {orig.__qualname__}>", "exec"),
+         vars(module), scope)
+    planted = scope[name]
+    if isinstance(owner, type):
+        monkeypatch.setattr(owner, name, planted)
+        return
+    bound = [m for m in list(sys.modules.values())
+             if getattr(m, "__name__", "").startswith("ssffao")
+             and getattr(m, name, None) is orig]
+    assert module in bound
+    for m in bound:
+        monkeypatch.setattr(m, name, planted)
+
+
+_NEAR, _FAR, _SLICES = "3 near field", "5 far field", "2 slices"
+
+# Each bug: the edits that plant it (owner, name, old, new, count) and, per golden case,
+# the first stage the check names (None: that case does not see the bug).
+PLANTS = {
+    "none": ((), dict.fromkeys(G.CASES)),
+    "sigma = -1 bin index without its - 1": (
+        ((schedule.FarSchedule, "step",
+          "k = np.floor(self.x / size + 0.5).astype(np.int64) - 1",
+          "k = np.floor(self.x / size + 0.5).astype(np.int64)", 1),),
+        dict.fromkeys(G.CASES, _FAR)),
+    "in-plane normal component n_a negated": (
+        ((slices, "receiver_frame",
+          "n_a = normal[..., 0] * th[0] + normal[..., 1] * th[1]",
+          "n_a = -(normal[..., 0] * th[0] + normal[..., 1] * th[1])", 2),),
+        # the pit's normals all face the camera (n_a = 0)
+        dict(dict.fromkeys(G.CASES, _SLICES), pit=None)),
+    "sin Jacobian dropped": (
+        # the measure G becomes the integral of (n . w) dtheta, and so does the quadrature
+        ((slices, "_piece_measure",
+          "return (c / 2 * (ub[:, 1] ** 2 - ua[:, 1] ** 2) + s / 2 * width\n"
+          "            - s / 2 * (ub[:, 1] * ub[:, 0] - ua[:, 1] * ua[:, 0]))",
+          "return c * (ub[:, 1] - ua[:, 1]) - s * (ub[:, 0] - ua[:, 0])", 1),
+         (slices, "_piece",
+          "g = np.maximum((cc * om[:, 0] + ss * om[:, 1]) * om[:, 1], 0.0)",
+          "g = np.maximum(cc * om[:, 0] + ss * om[:, 1], 0.0)", 1)),
+        # the plane's near field adds 0, the pit has none
+        dict(dict.fromkeys(G.CASES, _NEAR), plane=_FAR, pit=_FAR)),
+    "falloff at the end point instead of the segment": (
+        ((slices, "horizon_update",
+          "return np.where(point[sel], d_seg, np.where(skirt[sel], d_skirt, d_end[sel]))",
+          "return d_end[sel]", 1),),
+        # the pit already takes the end point's distance
+        dict(dict.fromkeys(G.CASES, _NEAR), plane=_FAR, pit=None)),
+    "footprint-edge coordinates (a, b) swapped": (
+        ((schedule, "footprint_edge", "np.stack([a, b], axis=-1)",
+          "np.stack([b, a], axis=-1)", 1),),
+        # the pit's falloff is constant and its distance the end point's: no clip matters
+        dict(dict.fromkeys(G.CASES, _FAR), pit=None)),
+    "march_samples crossings + 1 -> + 2": (
+        ((dense, "march_samples", "np.arange(1, int(np.floor(exact * rate)) + 1)",
+          "np.arange(1, int(np.floor(exact * rate)) + 2)", 1),),
+        # the pit has no near field
+        dict(dict.fromkeys(G.CASES, _NEAR), plane=_FAR, pit=None)),
+    "march_samples uniform start + 1 -> + 2": (
+        ((dense, "march_samples", "np.arange(int(np.floor(exact / step)) + 1,",
+          "np.arange(int(np.floor(exact / step)) + 2,", 1),),
+        dict(dict.fromkeys(G.CASES, _NEAR), plane=_FAR, pit=None)),
+}
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    gold = tmp_path_factory.mktemp("gold")
+    r = CliRunner().invoke(cli_main, ["vectors", "export", str(gold)])
+    assert r.exit_code == 0, r.output
+    return gold
+
+
+def _write_port(gold, port):
+    """What a port does: read each case's inputs from ``gold``, run every stage (here the
+    reference, with whatever is planted) and write its arrays to ``port/<case>.npz``."""
+    port.mkdir()
+    for case in G.load_manifest(gold)["cases"]:
+        arrays = G.record(*G.stored_inputs(case, gold))
+        np.savez(port / f"{case}.npz",
+                 **{k: v for k, v in arrays.items() if k not in ("depth", "normals")})
+
+
+_PROBLEM = re.compile(r"^case '([^']+)', stage '([^']+)', array '[^']+': \d+ of \d+ entries "
+                      r"differ .*; first at index \([\d, ]+\): port .+ vs reference .+$")
+
+
+@pytest.mark.parametrize("bug", list(PLANTS))
+def test_a_planted_porting_bug_is_named_at_its_first_stage(bug, exported, tmp_path,
+                                                           monkeypatch):
+    """Each bug of docs/ALGORITHM.md 13's table, planted in the reference that computes a
+    port's outputs: `ssffao vectors check` exits 1, and for every case that sees the bug
+    its first problem names the stage where the bug first shows."""
+    sites, expected = PLANTS[bug]
+    for site in sites:
+        plant(monkeypatch, *site)
+    _write_port(exported, tmp_path / "port")
+    monkeypatch.undo()
+    r = CliRunner().invoke(cli_main, ["vectors", "check", str(exported), str(tmp_path / "port")])
+    caught = {c: s for c, s in expected.items() if s}
+    if not caught:
+        assert r.exit_code == 0 and r.stderr == "", r.output
+        return
+    assert r.exit_code == 1, r.output
+    head, *lines = r.stderr.splitlines()
+    assert head.startswith("FAIL: ")
+    first = {}
+    for line in lines:
+        m = _PROBLEM.match(line.strip())
+        assert m, line
+        first.setdefault(m[1], m[2])
+    assert first == caught
+    order = list(G.load_manifest(exported)["cases"])
+    assert _PROBLEM.match(lines[0].strip())[1] == min(caught, key=order.index)
+
