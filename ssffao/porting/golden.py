@@ -13,10 +13,13 @@ step          perspective, a diagonal step and a box; two views (tilt 20), linea
               falloff, wide sector windows
 ortho_bumps   orthographic, anisotropic pixels, a bumpy patch; LOD off, uniform near
               field (``near_exact`` off, step 1.5), smoothstep falloff, 2 nodes
-sky_edge      perspective, a slanted sky edge and sky holes; no near field
-              (``near_radius`` 0), exponential falloff, ``far_spacing`` 0.8
+sky_edge      perspective, a slanted sky edge and sky holes; ``near_radius`` 0 (the near
+              field only to the first bin boundary), exponential falloff,
+              ``far_spacing`` 0.8
 pit           perspective, a square pit; far field only (from 1 px), constant falloff
               of large radius, endpoint falloff distance, 8 nodes
+boxes         perspective, two boxes on a sloped floor; rational falloff by the
+              midpoint rule (4 nodes)
 ============  ===========================================================================
 
 Every case has ``N = 8`` half-directions and stores the proxy of orientation ``k = 3``
@@ -350,8 +353,8 @@ _DESCRIPTIONS = {
     "step": "perspective, diagonal step and a box; two views, linear falloff, wide sectors",
     "ortho_bumps": "orthographic, anisotropic pixels, bumpy patch; LOD off, uniform near "
                    "field, smoothstep falloff, 2 nodes",
-    "sky_edge": "perspective, slanted sky edge and sky holes; no near field, exponential "
-                "falloff, far_spacing 0.8",
+    "sky_edge": "perspective, slanted sky edge and sky holes; near_radius 0 (near field to "
+                "the first bin boundary), exponential falloff, far_spacing 0.8",
     "pit": "perspective, square pit; far field only (from 1 px), constant falloff, endpoint "
            "distance, 8 nodes",
     "boxes": "perspective, two boxes on a sloped floor; rational falloff by the midpoint "
