@@ -3,9 +3,14 @@ names the first stage, case, array and index that differ."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
+from plants import PLANTS, plant
+from ssffao.cli import main as cli_main
 from ssffao.porting import golden as G
 from ssffao.reference.combine import ambient_obscurance as reference_ao
 
@@ -136,9 +141,8 @@ def test_write_is_deterministic(tmp_path):
 def test_the_vectors_cli_exports_and_checks(tmp_path):
     """`ssffao vectors export` writes a set that `ssffao vectors check` accepts, and a
     port whose AO is zeroed fails with the case and array named."""
-    from click.testing import CliRunner
-    from ssffao.cli import main
     runner = CliRunner()
+    main = cli_main
     gold = tmp_path / "gold"
     r = runner.invoke(main, ["vectors", "export", str(gold), "--case", "plane"])
     assert r.exit_code == 0, r.output
@@ -156,3 +160,57 @@ def test_the_vectors_cli_exports_and_checks(tmp_path):
     assert "case 'plane', stage '6 combination', array 'ao'" in r.output
     r = runner.invoke(main, ["vectors", "check", str(port), str(port)])
     assert r.exit_code != 0 and "no manifest.json" in r.output
+
+
+# -- planted porting bugs -----------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    gold = tmp_path_factory.mktemp("gold")
+    r = CliRunner().invoke(cli_main, ["vectors", "export", str(gold)])
+    assert r.exit_code == 0, r.output
+    return gold
+
+
+def _write_port(gold, port):
+    """What a port does: read each case's inputs from ``gold``, run every stage (here the
+    reference, with whatever is planted) and write its arrays to ``port/<case>.npz``."""
+    port.mkdir()
+    for case in G.load_manifest(gold)["cases"]:
+        arrays = G.record(*G.stored_inputs(case, gold))
+        np.savez(port / f"{case}.npz",
+                 **{k: v for k, v in arrays.items() if k not in ("depth", "normals")})
+
+
+_PROBLEM = re.compile(r"^case '([^']+)', stage '([^']+)', array '[^']+': \d+ of \d+ entries "
+                      r"differ .*; first at index \([\d, ]+\): port .+ vs reference .+$")
+
+
+@pytest.mark.parametrize("bug", list(PLANTS))
+def test_a_planted_porting_bug_is_named_at_its_first_stage(bug, exported, tmp_path,
+                                                           monkeypatch):
+    """Each bug of docs/ALGORITHM.md 13's table, planted in the reference that computes a
+    port's outputs: `ssffao vectors check` exits 1, and for every case that sees the bug
+    its first problem names the stage where the bug first shows."""
+    sites, expected = PLANTS[bug]
+    for site in sites:
+        plant(monkeypatch, *site)
+    _write_port(exported, tmp_path / "port")
+    monkeypatch.undo()
+    r = CliRunner().invoke(cli_main, ["vectors", "check", str(exported), str(tmp_path / "port")])
+    caught = {c: s for c, s in expected.items() if s}
+    if not caught:
+        assert r.exit_code == 0 and r.stderr == "", r.output
+        return
+    assert r.exit_code == 1, r.output
+    head, *lines = r.stderr.splitlines()
+    assert head.startswith("FAIL: ")
+    first = {}
+    for line in lines:
+        m = _PROBLEM.match(line.strip())
+        assert m, line
+        first.setdefault(m[1], m[2])
+    assert first == caught
+    order = list(G.load_manifest(exported)["cases"])
+    assert _PROBLEM.match(lines[0].strip())[1] == min(caught, key=order.index)
+
