@@ -26,12 +26,9 @@ from ssffao.fast import slices as fslices
 from ssffao.reference import combine as rcombine
 from ssffao.reference import proxy as rproxy
 from ssffao.reference import slices as rslices
+from ssffao.testing.tolerances import PROXY_AO_ATOL, STAGE_RTOL, WEIGHT_ATOL
 
 import fast_stages as fproxy
-
-STAGE_RTOL = 1e-12
-PROXY_AO_ATOL = 1e-6
-WEIGHT_ATOL = 1e-12
 
 small_gbuffers = T.gbuffers(inner=(8, 24), guard=(0, 4))
 alphas = st.one_of(
