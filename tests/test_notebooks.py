@@ -29,7 +29,8 @@ def _images(nb):
 
 
 def test_the_notebooks_are_there():
-    assert {"01_stages.ipynb", "02_one_receiver.ipynb"} <= set(IDS)
+    assert {"01_stages.ipynb", "02_one_receiver.ipynb",
+            "03_time_vs_error.ipynb"} <= set(IDS)
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=IDS)
