@@ -68,6 +68,9 @@ class AOResult:
         Wall time of the computation.
     stats : dict
         What the fast path skipped and sampled (empty for the reference).
+    bent_normals : ndarray (H', W', 3) float32 or None
+        With ``bent_normals=True``: the bent normals, unit view-space vectors (the
+        cosine-weighted mean unoccluded direction; sky pixels: 0); else None.
     """
 
     visibility: np.ndarray
@@ -79,6 +82,7 @@ class AOResult:
     settings: Settings
     seconds: float = 0.0
     stats: dict = field(default_factory=dict)
+    bent_normals: np.ndarray | None = None
 
 
 def default_radius(gbuffer: GBuffer) -> float:
@@ -153,7 +157,8 @@ def as_gbuffer(image, *, camera=None, normals=None, normals_space: str = "view")
 
 def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
                settings: Settings | None = None, impl: str = "fast", progress=None,
-               threads: int | None = None, **overrides) -> AOResult:
+               threads: int | None = None, bent_normals: bool = False,
+               **overrides) -> AOResult:
     """AO of a G-buffer or of a depth array, with all outputs (see :class:`AOResult`).
 
     Parameters
@@ -179,6 +184,9 @@ def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
     threads : int, optional
         Numba threads for this call (default: Numba's setting, all cores unless
         ``NUMBA_NUM_THREADS`` says otherwise); restored afterwards.
+    bent_normals : bool
+        Also compute the bent normals (:attr:`AOResult.bent_normals`; docs/ALGORITHM.md,
+        "Bent normals").
 
     Warns
     -----
@@ -186,10 +194,12 @@ def compute_ao(image, *, camera=None, normals=None, method: str = "ssffao",
         The guard band is too small for the error budget.
     """
     return _compute(image, camera=camera, normals=normals, method=method, settings=settings,
-                    impl=impl, progress=progress, threads=threads, overrides=overrides)
+                    impl=impl, progress=progress, threads=threads, overrides=overrides,
+                    bent_normals=bent_normals)
 
 
-def _compute(image, *, camera, normals, method, settings, impl, progress, threads, overrides):
+def _compute(image, *, camera, normals, method, settings, impl, progress, threads, overrides,
+             bent_normals=False):
     # warnings point at the caller of compute_ao / ambient_occlusion
     stacklevel = 3
     gbuffer = as_gbuffer(image, camera=camera, normals=normals)
@@ -221,16 +231,18 @@ def _compute(image, *, camera, normals, method, settings, impl, progress, thread
             impl = "reference"
         else:
             res = _with_threads(threads, fast_ao, gbuffer, settings, method=method,
-                                progress=progress)
+                                progress=progress, bent_normals=bent_normals)
             stats = dict(res.stats)
     if impl == "reference":
         from .reference.combine import ambient_obscurance as ref_ao
-        res = ref_ao(gbuffer, settings, method=method)
+        res = ref_ao(gbuffer, settings, method=method, bent_normals=bent_normals)
     seconds = time.perf_counter() - t0
     a = np.clip(res.obscurance, 0, 1).astype(np.float32)
+    bent = None if res.bent is None else res.bent.astype(np.float32)
     return AOResult(visibility=(1 - a).astype(np.float32), obscurance=a,
                     far=np.clip(res.far, 0, 1).astype(np.float32), sky=res.sky, method=method,
-                    impl=impl, settings=settings, seconds=seconds, stats=stats)
+                    impl=impl, settings=settings, seconds=seconds, stats=stats,
+                    bent_normals=bent)
 
 
 def ambient_occlusion(image, *, camera=None, normals=None, method: str = "ssffao",

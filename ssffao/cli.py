@@ -345,7 +345,7 @@ def _settings(directions, b0, views, lod, near_radius, far_only, falloff, radius
                     radius=radius)
 
 
-def _run_ao(gbuffer, method, settings, impl, out: Output, threads=None):
+def _run_ao(gbuffer, method, settings, impl, out: Output, threads=None, bent_normals=False):
     import warnings
     from ._jitcache import kernels_cached
     from .api import compute_ao
@@ -356,7 +356,7 @@ def _run_ao(gbuffer, method, settings, impl, out: Output, threads=None):
         warnings.simplefilter("always")
         try:
             res = compute_ao(gbuffer, method=method, settings=settings, impl=impl,
-                             progress=update, threads=threads)
+                             progress=update, threads=threads, bent_normals=bent_normals)
         finally:
             close()
     for w in caught:
@@ -694,17 +694,22 @@ def compare(ao, ref, gbuffer, camera, background, channel, flip_y, include_sky, 
               help="Also write the AO as a PNG.")
 @click.option("--bits", type=click.Choice(["8", "16"]), default="8", show_default=True,
               help="Bits per pixel of PNG outputs.")
+@click.option("--bent-normals", "bent_out", type=click.Path(dir_okay=False), default=None,
+              help="Also write the bent normals (unit view-space vectors, the mean "
+                   "unoccluded direction): .npy, .npz, .pfm, .exr (float32 x, y, z) or .png "
+                   "(8-bit RGB (n + 1) / 2).")
 @_threads_option
 @click.option("--stats", "show_stats", is_flag=True, help="Print what was sampled and skipped.")
 @output_options
 def ao(gbuffer, out, camera, depth_channel, background, normals_path, normals_channel,
        normals_space, method, directions, b0, views, lod, near_radius, far_only, falloff,
-       radius, impl, png, bits, threads, show_stats, quiet, no_progress, as_json):
+       radius, impl, png, bits, bent_out, threads, show_stats, quiet, no_progress, as_json):
     """Compute AO of INPUT: a G-buffer (.npz), or a depth image (any format) with
     --camera."""
     from .io import AO_EXTENSIONS
     o = _output(quiet, no_progress, as_json)
-    _check_outputs([("--out", out, AO_EXTENSIONS), ("--png", png, (".png",))],
+    _check_outputs([("--out", out, AO_EXTENSIONS), ("--png", png, (".png",)),
+                    ("--bent-normals", bent_out, AO_EXTENSIONS)],
                    [gbuffer, camera, normals_path])
     _check_bits(bits, [out, png])
     s = _settings(directions, b0, views, lod, near_radius, far_only, falloff, None)
@@ -712,15 +717,21 @@ def ao(gbuffer, out, camera, depth_channel, background, normals_path, normals_ch
                     background=background, normals_path=normals_path,
                     normals_channel=normals_channel, normals_space=normals_space)
     s = s.replace(radius=_radius_note(g, radius, o))
-    res = _run_ao(g, method, s, impl, o, threads)
+    res = _run_ao(g, method, s, impl, o, threads, bent_normals=bent_out is not None)
     _save_ao(out, res.visibility, bits)
     if png:
         _save_ao(png, res.visibility, bits)
+    if bent_out:
+        from .io.ao import save_bent_normals
+        save_bent_normals(bent_out, res.bent_normals)
     line = (f"wrote {out}: {method} ({res.impl}), N={s.directions}, R={s.radius:.4g}, "
             f"{res.seconds:.2f} s")
+    if bent_out:
+        line += f"; bent normals to {bent_out}"
     if show_stats and not o.as_json:
         line += "\n" + "\n".join(f"  {k}: {v}" for k, v in res.stats.items())
-    payload = {"out": out, "png": png, "method": method, "impl": res.impl,
+    payload = {"out": out, "png": png, "bent_normals": bent_out, "method": method,
+               "impl": res.impl,
                "directions": s.directions, "radius": s.radius, "seconds": res.seconds,
                "shape": list(res.visibility.shape),
                "mean_visibility": float(res.visibility.mean())}

@@ -94,6 +94,7 @@ name                     value              unit                 float32 port
 ``PLANE_RTOL``           ``1e-9``           relative             not measured (the check adds 64 ulp
                                                                  of the depth's own dtype)
 ``SKIP_PREDICATE_RTOL``  ``1e-12``          relative             not measured (test kit only)
+``BENT_MOMENT_MIN``      ``1e-12``          of the full moment   not measured; a few ulp of float32
 =======================  =================  ===================  ====================================
 """
 
@@ -110,7 +111,7 @@ __all__ = [
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
     "AO_ATOL", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL", "PLANE_RTOL",
-    "SKIP_PREDICATE_RTOL",
+    "SKIP_PREDICATE_RTOL", "BENT_MOMENT_MIN",
 ]
 
 # -- sampling and geometry (both implementations) ---------------------------------------
@@ -265,3 +266,8 @@ PLANE_RTOL = 1e-9
 #: this fraction of ``reach`` short of it, or a bin starting within this fraction of ``r``
 #: (at least this many px) before it, counts as out of reach (rounding, not a skip's error).
 SKIP_PREDICATE_RTOL = 1e-12
+
+#: A bent normal's moment shorter than this fraction of the unoccluded hemisphere's
+#: (``2 pi / 3``) has no direction (the receiver sees (almost) nothing): the normal is
+#: used instead.
+BENT_MOMENT_MIN = 1e-12

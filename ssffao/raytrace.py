@@ -166,9 +166,13 @@ def _trace_chunk(args):
 
 def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int = 256,
              seed: int = 0, processes: int | None = None, rays_per_call: int = 1 << 21,
-             progress: bool = False, desc: str = "tracing", sheet=None, deltas=None):
+             progress: bool = False, desc: str = "tracing", sheet=None, deltas=None,
+             bent: bool = False):
     """Obscurance ``A`` at ``origins`` ``(m, 3)`` with unit ``normals`` ``(m, 3)`` against a
-    triangle mesh, by ``rays`` cosine-weighted rays each. Returns ``(A (m,), TraceStats)``.
+    triangle mesh, by ``rays`` cosine-weighted rays each. Returns ``(A (m,), TraceStats)``;
+    with ``bent``, ``(A, B (m, 3), TraceStats)`` with ``B`` the bent normal, the mean of
+    the rays' directions weighted by their visibility ``1 - F(D)`` (cosine-weighted by the
+    sampling), normalised (the normal where no ray sees anything).
 
     ``sheet = (depth, camera)`` and ``deltas (m,)`` enable the inside test of the
     screen-space reference (see :func:`_trace_chunk`).
@@ -185,9 +189,10 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
         raise ValueError("origins and normals must be finite")
     m = len(origins)
     out = np.zeros(m)
+    moment = np.zeros((m, 3))
     stats = TraceStats(rays=m * rays)
     if m == 0:
-        return out, stats
+        return (out, moment, stats) if bent else (out, stats)
     per_chunk = max(1, rays_per_call // rays)
     if deltas is None:
         deltas = np.zeros(m)
@@ -201,25 +206,38 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
     bar = _progress(len(chunks), desc) if progress else None
     t0 = time.perf_counter()
     starts = [ci * per_chunk for ci in range(len(chunks))]
+
+    def take(ci, dist):
+        f = falloff(dist)
+        sl = slice(starts[ci], starts[ci] + len(dist))
+        out[sl] = f.mean(axis=1)
+        if bent:
+            # the chunk's directions again, from the chunk's own stream (_trace_chunk)
+            dirs = cosine_directions(chunks[ci][1], rays, np.random.default_rng([seed, ci]))
+            moment[sl] = np.mean((1.0 - f)[..., None] * dirs, axis=1)
+        if bar:
+            bar.update(1)
+
     if processes == 1:
         _init_worker(vertices, faces, sheet)
         for ci, dist in map(_trace_chunk, chunks):
-            out[starts[ci]:starts[ci] + len(dist)] = falloff(dist).mean(axis=1)
-            if bar:
-                bar.update(1)
+            take(ci, dist)
     else:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(processes, mp_context=ctx, initializer=_init_worker,
                                  initargs=(np.asarray(vertices, np.float32),
                                            np.asarray(faces, np.int32), sheet)) as ex:
             for ci, dist in ex.map(_trace_chunk, chunks):
-                out[starts[ci]:starts[ci] + len(dist)] = falloff(dist).mean(axis=1)
-                if bar:
-                    bar.update(1)
+                take(ci, dist)
     stats.seconds = time.perf_counter() - t0
     if bar:
         bar.close()
-    return out, stats
+    if not bent:
+        return out, stats
+    norm = np.linalg.norm(moment, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        b = np.where(norm > 0, moment / norm, normals)
+    return out, b, stats
 
 
 def _progress(total, desc):
@@ -273,14 +291,25 @@ def _probe_distance(gbuffer: GBuffer, rows, cols):
 def _finish(gbuffer, rows, cols, a, pixels):
     if pixels is not None:
         return a
-    out = np.zeros(gbuffer.inner_shape)
+    out = np.zeros(gbuffer.inner_shape + a.shape[1:])
     out[rows - gbuffer.gy, cols - gbuffer.gx] = a
     return out
 
 
+def _results(gbuffer, rows, cols, traced, pixels, bent_normals, return_stats):
+    a, stats = traced[0], traced[-1]
+    out = [_finish(gbuffer, rows, cols, a, pixels)]
+    if bent_normals:
+        out.append(_finish(gbuffer, rows, cols, traced[1], pixels))
+    if return_stats:
+        out.append(stats)
+    return out[0] if len(out) == 1 else tuple(out)
+
+
 def screen_space_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 256,
                            seed: int = 0, pixels=None, processes: int | None = None,
-                           progress: bool = False, return_stats: bool = False):
+                           progress: bool = False, return_stats: bool = False,
+                           bent_normals: bool = False):
     """Obscurance ``A`` by ray tracing the depth buffer's own geometry.
 
     Parameters
@@ -299,22 +328,24 @@ def screen_space_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 25
     -------
     ndarray
         ``(H', W')`` obscurance of the inner image (sky: 0), or ``(m,)`` at ``pixels``;
-        with ``return_stats``, also a :class:`TraceStats`.
+        with ``bent_normals``, also the bent normals (``(H', W', 3)`` or ``(m, 3)``, view
+        space, sky: 0; :func:`trace_ao`); with ``return_stats``, last a
+        :class:`TraceStats`.
     """
     rows, cols = _select(gbuffer, pixels)
     verts, faces, _ = sheet_mesh(gbuffer.depth, gbuffer.camera)
     normals = gbuffer.view_normals()[rows, cols]
-    a, stats = trace_ao(verts, faces, _origins(gbuffer, rows, cols), normals, falloff,
-                        rays=rays, seed=seed, processes=processes, progress=progress,
-                        desc="screen-space reference", sheet=(gbuffer.depth, gbuffer.camera),
-                        deltas=_probe_distance(gbuffer, rows, cols))
-    out = _finish(gbuffer, rows, cols, a, pixels)
-    return (out, stats) if return_stats else out
+    traced = trace_ao(verts, faces, _origins(gbuffer, rows, cols), normals, falloff,
+                      rays=rays, seed=seed, processes=processes, progress=progress,
+                      desc="screen-space reference", sheet=(gbuffer.depth, gbuffer.camera),
+                      deltas=_probe_distance(gbuffer, rows, cols), bent=bent_normals)
+    return _results(gbuffer, rows, cols, traced, pixels, bent_normals, return_stats)
 
 
 def object_space_reference(gbuffer: GBuffer, mesh_view, falloff: Falloff, *, rays: int = 256,
                            seed: int = 0, pixels=None, processes: int | None = None,
-                           progress: bool = False, return_stats: bool = False):
+                           progress: bool = False, return_stats: bool = False,
+                           bent_normals: bool = False):
     """Obscurance ``A`` by ray tracing the original mesh.
 
     ``mesh_view`` is ``(vertices (V, 3), faces (F, 3))`` in the G-buffer's view space
@@ -329,8 +360,7 @@ def object_space_reference(gbuffer: GBuffer, mesh_view, falloff: Falloff, *, ray
         raise ValueError("mesh_view must be (vertices (V, 3), faces (F, 3))")
     rows, cols = _select(gbuffer, pixels)
     normals = gbuffer.view_normals()[rows, cols]
-    a, stats = trace_ao(verts, faces, _origins(gbuffer, rows, cols), normals, falloff,
-                        rays=rays, seed=seed, processes=processes, progress=progress,
-                        desc="object-space reference")
-    out = _finish(gbuffer, rows, cols, a, pixels)
-    return (out, stats) if return_stats else out
+    traced = trace_ao(verts, faces, _origins(gbuffer, rows, cols), normals, falloff,
+                      rays=rays, seed=seed, processes=processes, progress=progress,
+                      desc="object-space reference", bent=bent_normals)
+    return _results(gbuffer, rows, cols, traced, pixels, bent_normals, return_stats)

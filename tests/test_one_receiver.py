@@ -160,6 +160,7 @@ def test_raise_interval_equals_horizon_update(closed_form, with_edge, persp):
                          near_edge=None if edge is None else tuple(edge[i]))
         raised += hz.h != before
         assert abs(hz.integral - state.integral[i]) <= 1e-14, i
+        np.testing.assert_allclose(hz.moment, state.moment[i], rtol=0, atol=1e-14)
         np.testing.assert_allclose(hz.h, state.h[i], rtol=0, atol=1e-15)
         assert hz.prev_kind == state.prev_kind[i]
         np.testing.assert_allclose(hz.prev, state.prev[i], rtol=0, atol=0)

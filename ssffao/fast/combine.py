@@ -44,8 +44,8 @@ from .schedule import half_width, near_end_int
 from .sheet import sheet_constants, sheet_param
 from .skips import (kappa_range, level_cap, reach_own, reach_ranges, reach_window,
                     sky_ranges, window_slope, _receiver_reach)
-from .slices import (PREV_NONE, PREV_POINT, _slice_weights, receiver_frame, start_horizon,
-                     t_axis_jit)
+from .slices import (PREV_NONE, PREV_POINT, _slice_weights, bent_moment, ray_xy,
+                     receiver_frame, start_horizon, t_axis_jit)
 
 __all__ = ["ObscuranceResult", "ambient_obscurance"]
 
@@ -68,6 +68,7 @@ STATE = np.dtype([
     ("line", np.int64),                         # P's sweep line
     ("t_reach", np.float64),                    # the reach skip's distance on P's own line
     ("near", np.float64), ("far", np.float64),  # the integral's near and far parts
+    ("bv", np.float64), ("bt", np.float64),     # the occluded moment (bent normal), (V, t)
     ("done", np.bool_),                         # the reach skip ended the march
 ])
 
@@ -106,6 +107,8 @@ def _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, line0):
         e.t_reach = reach_own(fr, e.rho0, e.kappa, dirc.tlen, cam.persp, mc.reach)
         e.near = 0.0
         e.far = 0.0
+        e.bv = 0.0
+        e.bt = 0.0
         e.done = False
 
 
@@ -117,11 +120,12 @@ def _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters):
         e = st[j]
         x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
         limit = math.inf if mc.method == M_DENSE else abs(x0 - e.s_p)
-        hc, hs, qa, qb, kind, d_int, n, raises, wide, reached = near_march(
+        hc, hs, qa, qb, kind, d_int, n, raises, wide, reached, m_v, m_t = near_march(
             (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s), e.hc, e.hs, e.qa, e.qb, e.kind,
             sh, rows[i], cols[i], dirc, e.rho0, e.kappa, limit, e.t_reach, mc.endpoint, fo,
-            mc.levels)
+            mc.levels, mc.bent)
         e.hc, e.hs, e.qa, e.qb, e.kind, e.near, e.done = hc, hs, qa, qb, kind, d_int, reached
+        e.bv, e.bt = m_v, m_t
         counters[0] += n
         counters[2] += raises
         counters[4] += wide
@@ -145,10 +149,12 @@ def _far(mc, fo, px, dirc, persp, st, c_i, slope, q_first, q_step, s_lo, s_hi, c
             r_win = reach_window(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, c_i, slope,
                                  mc.hw_scale, mc.b0, kmin, kmax)
         x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
-        hc, hs, qa, qb, kind, d_int, n, raises, wide, stop = far_march(
+        hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t = far_march(
             fr, e.hc, e.hs, e.qa, e.qb, e.kind, px, dirc, mc, fo, persp, e.rho0, e.kappa,
             e.s_p, e.line, x0, r_win)
         e.far = d_int
+        e.bv += m_v
+        e.bt += m_t
         counters[1] += n
         counters[3] += raises
         counters[5] += wide
@@ -164,11 +170,13 @@ def _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters):
             continue
         i = order[lo + j]
         x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
-        hc, hs, qa, qb, kind, d_int, n, raises, wide, stop = point_far_march(
+        hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t = point_far_march(
             (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s), e.hc, e.hs, e.qa, e.qb, e.kind,
             sh, pyr, mc.method == M_MIPMAP, dirc, mc, fo, e.rho0, e.kappa, cols[i] + 0.5,
             rows[i] + 0.5, e.s_p, x0, e.t_reach)
         e.far = d_int
+        e.bv += m_v
+        e.bt += m_t
         counters[1] += n
         counters[3] += raises
         counters[5] += wide
@@ -178,10 +186,12 @@ def _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters):
 @numba.njit(**PARALLEL)
 def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, dir_neg, px,
                         pyr, line0, c_i, slope, q_first, q_step, s_lo, s_hi, weights,
-                        out_total, out_far, stats):
+                        out_total, out_far, out_bent, stats):
     """Every receiver, both half-directions of one orientation: adds ``W (I_k + I_{k+K})``
-    to ``out_total`` and the far fields' part to ``out_far`` (both ``(n,)`` float64);
-    ``stats[block]`` counts the work. ``order``: receivers in sweep-line order.
+    to ``out_total`` and the far fields' part to ``out_far`` (both ``(n,)`` float64), and
+    with ``mc.bent`` the view-space moment of the bent normal to ``out_bent`` (``(n, 3)``:
+    :func:`_add_bent`); ``stats[block]`` counts the work. ``order``: receivers in
+    sweep-line order.
 
     One ``prange`` iteration is a block of receivers (neighbours on the sweep lines); per
     half-direction the block goes through the phases -- frames, near field, far field --
@@ -214,12 +224,46 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
             for j in range(hi - lo):
                 total[j] += st[j].near + st[j].far
                 far[j] += st[j].far
+            if mc.bent:
+                _add_bent(cam, dirc, st, rows, cols, order, lo, weights, out_bent)
         for j in range(hi - lo):
             i = order[lo + j]
             out_total[i] += weights[i] * total[j]
             out_far[i] += weights[i] * far[j]
         for c in range(stats.shape[1]):
             stats[block, c] += counters[c]
+
+
+@numba.njit(**JIT)
+def _add_bent(cam, dirc, st, rows, cols, order, lo, weights, out_bent):
+    """Adds ``W (M^full - M^occ) . (V_3, t_3)`` of one half-direction to each receiver's
+    bent-normal moment: :func:`ssffao.reference.slices.unoccluded_moment` less the
+    raises' moment, carried into view space by the slice plane's axes
+    (:func:`ssffao.reference.slices.slice_axes`: ``e_a = (T^, 0)``,
+    ``e_b = (q_x, q_y, -1) / kappa``)."""
+    thx, thy = dirc.thx, dirc.thy
+    for j in range(st.shape[0]):
+        i = order[lo + j]
+        e = st[j]
+        nrm = math.sqrt(e.c * e.c + e.s * e.s)
+        unc, uns = -e.s / nrm, e.c / nrm             # the tangent direction theta_n
+        full_v, full_t = bent_moment(e.c, e.s, unc, uns, 1.0, 0.0)
+        m_v, m_t = full_v - e.bv, full_t - e.bt
+        if cam.persp:
+            rx, ry = ray_xy(cam, cols[i] + 0.5, rows[i] + 0.5)
+            rho = rx * thx + ry * thy
+            qx, qy = rx - rho * thx, ry - rho * thy
+            ik = 1.0 / math.sqrt(1.0 + qx * qx + qy * qy)
+            ebx, eby, ebz = qx * ik, qy * ik, -ik
+        else:
+            ebx, eby, ebz = 0.0, 0.0, -1.0
+        # V_3 = va e_a + vb e_b, t_3 = ta e_a + tb e_b
+        a_c = m_v * e.va + m_t * e.ta
+        b_c = m_v * e.vb + m_t * e.tb
+        w = weights[i]
+        out_bent[i, 0] += w * (a_c * thx + b_c * ebx)
+        out_bent[i, 1] += w * (a_c * thy + b_c * eby)
+        out_bent[i, 2] += w * (b_c * ebz)
 
 
 @numba.njit(**JIT)
@@ -268,10 +312,11 @@ def _c_i(camera, alpha):
 
 
 def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
-                       method: str = "ssffao", progress=None) -> ObscuranceResult:
+                       method: str = "ssffao", progress=None,
+                       bent_normals: bool = False) -> ObscuranceResult:
     """Same as :func:`ssffao.reference.combine.ambient_obscurance`, in Numba, with
     ``stats``. ``progress(done, total)``, if given, is called after each sweep
-    orientation (``total = N / 2``)."""
+    orientation (``total = N / 2``); ``bent_normals`` adds the bent normals."""
     settings = settings or Settings()
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
@@ -296,7 +341,8 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         reach = math.inf
     levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
     mcode = METHOD_CODES[method]
-    mc = march_constants(settings, mcode, levels_all, reach, settings.skip_converged)
+    mc = march_constants(settings, mcode, levels_all, reach, settings.skip_converged,
+                         bent_normals)
     # the far field's input of each method, None for the others (see _sample_orientation)
     pyr, pyr_keep = None, None
     if method == "mipmap":
@@ -307,6 +353,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     limit = longest if method == "dense" else settings.near_radius + settings.b0 + 2
     total = np.zeros(n_rec)
     far = np.zeros(n_rec)
+    bent = np.zeros((n_rec if bent_normals else 1, 3))
     weights = np.empty(n_rec)
     order = np.empty(n_rec, np.int64)
     line_of = np.empty(n_rec, np.int64)
@@ -371,7 +418,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
             _sample_orientation(mck, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, dir_neg,
                                 px, pyr,
                                 grid.line0, c_i, slope, q_first, q_step, s_lo, s_hi, weights,
-                                total, far, stats)
+                                total, far, bent, stats)
         clock["sampling"] += time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, n // 2)
@@ -379,6 +426,12 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     a = rec.scatter(np.clip(total / np.pi, 0.0, 1.0), gbuffer)
     a_far = rec.scatter(np.clip(far / np.pi, 0.0, 1.0), gbuffer)
     sky = ~np.isfinite(gbuffer.depth[gbuffer.inner])
+    bent_img = None
+    if bent_normals:
+        from ..reference.slices import bent_normal
+        bent_img = np.zeros(gbuffer.inner_shape + (3,))
+        bent_img[rows - gbuffer.gy, cols - gbuffer.gx] = bent_normal(bent[None], np.ones((1, n_rec)),
+                                                                     nrm)
     clock["setup"] += time.perf_counter() - t0
     out = {name: int(stats[:, i].sum()) for i, name in enumerate(_STATS)}
     out["raises"] = out["near_raises"] + out["far_raises"]
@@ -388,7 +441,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                lod_levels_skipped=int(levels_all - levels_built) if method == "ssffao" else 0,
                proxy_steps_built=steps_built, proxy_steps_skipped=steps_total - steps_built,
                stopped_converged=0, seconds={k: round(v, 4) for k, v in clock.items()})
-    return ObscuranceResult(a, a_far, sky, out)
+    return ObscuranceResult(a, a_far, sky, out, bent=bent_img)
 
 
 def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):

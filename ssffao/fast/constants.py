@@ -51,6 +51,7 @@ MarchC = namedtuple("MarchC", [
     "far_only",     # no near field
     "reach",        # the falloff's support when the reach skip is on, else inf
     "converge",     # the convergence skip is on
+    "bent",         # sum the bent normal's moment of every raise
 ])
 DirC = namedtuple("DirC", [
     "sigma",        # +1 along the orientation's screen direction, -1 against it
@@ -87,9 +88,10 @@ def falloff_constants(falloff):
 
 
 def march_constants(settings, method_code: int, n_levels: int, reach: float,
-                    converge: bool) -> MarchC:
+                    converge: bool, bent: bool = False) -> MarchC:
     """``MarchC`` of ``settings`` for one method: ``n_levels`` LOD levels in use, ``reach``
-    the support of the reach skip (``inf``: off), ``converge`` the convergence skip."""
+    the support of the reach skip (``inf``: off), ``converge`` the convergence skip,
+    ``bent`` whether the bent normals are computed."""
     from .slices import quadrature_levels
     n = settings.directions
     return MarchC(int(method_code), int(settings.b0), int(n_levels),
@@ -99,7 +101,7 @@ def march_constants(settings, method_code: int, n_levels: int, reach: float,
                   float(settings.near_radius),
                   -1 if settings.closed_form else quadrature_levels(settings.quadrature),
                   settings.falloff_distance == "endpoint", bool(settings.far_only),
-                  float(reach), bool(converge))
+                  float(reach), bool(converge), bool(bent))
 
 
 def direction_constants(camera, settings, j: int, limit: float, width: int):

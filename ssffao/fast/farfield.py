@@ -20,7 +20,7 @@ from .config import INLINE, IR_INLINE
 from .memory import load_i64
 from .proxy import sector_sums
 from .schedule import half_width, level_run
-from .slices import PREV_POINT, PREV_SKIRT, raise_interval
+from .slices import PREV_POINT, PREV_SKIRT, bent_moment, raise_interval
 
 __all__ = ["far_march"]
 
@@ -64,8 +64,10 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     the reach skip's distance (:func:`ssffao.fast.skips.reach_window`; ``inf``: off):
     the first bin starting at least this far from the receiver is the last one taken.
 
-    Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop)``; ``stop`` is 1
-    when the reach skip ended the march, else 0.
+    Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop, m_v, m_t)``;
+    ``stop`` is 1 when the reach skip ended the march, else 0; ``m_v, m_t``: the raises'
+    moment for the bent normal (:func:`~ssffao.fast.slices.bent_moment`; with
+    ``mc.bent``, else 0).
     """
     pa, pb, va, vb, ta, tb, c, s = fr
     sigma = dirc.sigma
@@ -80,6 +82,7 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     size = b0
     idx = x // b0
     d_int = 0.0
+    m_v = m_t = 0.0
     n = 0
     raises = 0
     wide = 0
@@ -132,11 +135,16 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
                         # the view ray through the bin's first sample (half a step inside)
                         ea = rho0 + (ahead_b + 0.5) * tlen
                         eb = kappa if persp else 1.0
-                        di, hc, hs, wd = raise_interval(fr, hc, hs, sample_a, sample_b,
-                                                        wa * va + wb * vb, wa * ta + wb * tb,
-                                                        kind, qa, qb, True, ea, eb, persp,
-                                                        mc.endpoint, fo, mc.levels)
+                        hc0, hs0 = hc, hs
+                        di, hc, hs, wd, meas = raise_interval(
+                            fr, hc, hs, sample_a, sample_b, wa * va + wb * vb,
+                            wa * ta + wb * tb, kind, qa, qb, True, ea, eb, persp, mc.endpoint,
+                            fo, mc.levels)
                         d_int += di
+                        if mc.bent and meas > 0.0:
+                            gc, gs = bent_moment(c, s, hc0, hs0, hc, hs)
+                            m_v += di / meas * gc
+                            m_t += di / meas * gs
                         raises += 1
                         wide += wd
                     kind = PREV_POINT
@@ -160,4 +168,4 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
             idx >>= 1
     if lazy:
         qa, qb = q_a / q_n, q_b / q_n
-    return hc, hs, qa, qb, kind, d_int, n, raises, wide, stop
+    return hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t

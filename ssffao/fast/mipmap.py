@@ -17,7 +17,7 @@ from .config import IR_INLINE, JIT
 from .memory import address, load_f64, load_i64, load_u8
 from .schedule import level_run
 from .sheet import on_hull, sample_sheet
-from .slices import PREV_POINT, PREV_SKIRT, above_horizon, raise_interval
+from .slices import PREV_POINT, PREV_SKIRT, above_horizon, bent_moment, raise_interval
 
 __all__ = ["depth_pyramid", "mip_level", "PyramidC", "pack_pyramid", "sample_pyramid",
            "point_far_march"]
@@ -86,7 +86,8 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
     """Far field of the mipmap (``mip``) or sparse baseline from boundary ``x``: one point
     per bin, at its centre on the receiver's own line; the first bin centre at least
     ``t_reach`` pixels away is the last sample (the reach skip). Returns
-    ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop)``."""
+    ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop, m_v, m_t)`` (``m_v, m_t``:
+    the bent normal's moment, with ``mc.bent``)."""
     h, w = sh.h, sh.w
     persp = sh.persp
     pa, pb, va, vb, ta, tb, c, s = fr
@@ -97,6 +98,7 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
     idx = x // b0
     n_mips = pyr.n_mips
     d_int = 0.0
+    m_v = m_t = 0.0
     n = 0
     raises = 0
     wide = 0
@@ -111,7 +113,7 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
             u = u0 + (s_c - s_p) * dirc.ca_k
             v = v0 + (s_c - s_p) * dirc.sa_k
             if not on_hull(u, v, h, w):
-                return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0
+                return hc, hs, qa, qb, kind, d_int, n, raises, wide, 0, m_v, m_t
             if mip:
                 d = sample_pyramid(pyr, texel_level, u, v)
             else:
@@ -126,17 +128,22 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
                 wa, wb = sample_a - pa, sample_b - pb
                 wv, wt = wa * va + wb * vb, wa * ta + wb * tb
                 if above_horizon(wv, wt, hc, hs):
-                    d_raise, hc, hs, wide_raise = raise_interval(
+                    hc0, hs0 = hc, hs
+                    d_raise, hc, hs, wide_raise, meas = raise_interval(
                         fr, hc, hs, sample_a, sample_b, wv, wt, kind, qa, qb, False, 0.0, 0.0,
                         persp, mc.endpoint, fo, mc.levels)
                     d_int += d_raise
+                    if mc.bent and meas > 0.0:
+                        gc, gs = bent_moment(c, s, hc0, hs0, hc, hs)
+                        m_v += d_raise / meas * gc
+                        m_t += d_raise / meas * gs
                     raises += 1
                     wide += wide_raise
                 qa, qb, kind = sample_a, sample_b, PREV_POINT
             else:
                 kind = PREV_SKIRT
             if t >= t_reach:
-                return hc, hs, qa, qb, kind, d_int, n, raises, wide, 1
+                return hc, hs, qa, qb, kind, d_int, n, raises, wide, 1, m_v, m_t
             idx += sigma
         level += 1
         size <<= 1

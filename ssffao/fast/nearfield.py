@@ -27,7 +27,7 @@ import numba
 from .config import IR_INLINE, JIT
 from .memory import load_f64, load_i64
 from .sheet import on_hull, sample_sheet
-from .slices import PREV_POINT, PREV_SKIRT, near_raise
+from .slices import PREV_POINT, PREV_SKIRT, bent_moment, near_raise
 
 __all__ = ["near_march"]
 
@@ -43,14 +43,15 @@ def _test_coefficients(fr, hc, hs, rho0, tlen, kappa):
 
 @numba.njit(**IR_INLINE)
 def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit, t_reach,
-               endpoint, fo, levels):
+               endpoint, fo, levels, bent):
     """Dense samples ``t_i < limit`` of ``dirc``'s stencil along the half-direction from
     pixel ``(row, col)``, from the horizon ``(hc, hs)`` and previous sample ``(qa, qb)`` of
     ``kind``; the march takes the first sample at or beyond ``t_reach`` (pixels; the
     reach skip) and stops after it.
 
     ``sh``: the sheet (``SheetC``); ``rho0, kappa``: the receiver's in-plane ray.
-    Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, reached)``.
+    With ``bent``, the raises' moment for the bent normal (:func:`bent_moment`) is summed
+    too. Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, reached, m_v, m_t)``.
     """
     h, w = sh.h, sh.w
     q = sh.q
@@ -67,6 +68,7 @@ def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit,
     r0, r1 = rho0 * ta + kappa * tb, tlen * ta          # rho_t(t) = r0 + t r1
     p_v, p_t = pa * va + pb * vb, pa * ta + pb * tb
     d_int = 0.0
+    m_v = m_t = 0.0
     n = 0
     raises = 0
     wide = 0
@@ -143,10 +145,15 @@ def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit,
                 else:
                     qa, qb = rho0 + t_prev * tlen, q_prev
             xa, xb = qa - pa, qb - pb
-            di, hc, hs, wd = near_raise(fr, hc, hs, wa * va + wb * vb, wa * ta + wb * tb, kind,
-                                        xa * va + xb * vb, xa * ta + xb * tb, sample_a,
-                                        sample_b, persp, endpoint, fo, levels)
+            hc0, hs0 = hc, hs
+            di, hc, hs, wd, meas = near_raise(fr, hc, hs, wa * va + wb * vb, wa * ta + wb * tb,
+                                              kind, xa * va + xb * vb, xa * ta + xb * tb,
+                                              sample_a, sample_b, persp, endpoint, fo, levels)
             d_int += di
+            if bent and meas > 0.0:
+                gc, gs = bent_moment(c, s, hc0, hs0, hc, hs)
+                m_v += di / meas * gc
+                m_t += di / meas * gs
             raises += 1
             wide += wd
         kind = PREV_POINT
@@ -162,4 +169,4 @@ def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit,
             qa, qb = dq * (rho0 + t_prev * tlen), dq * kappa
         else:
             qa, qb = rho0 + t_prev * tlen, q_prev
-    return hc, hs, qa, qb, kind, d_int, n, raises, wide, reached
+    return hc, hs, qa, qb, kind, d_int, n, raises, wide, reached, m_v, m_t

@@ -365,11 +365,24 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
 
 
 @numba.njit(**INLINE)
+def bent_moment(c, s, hc, hs, new_hc, new_hs):
+    """``G(theta_h) - G(theta_S)`` of the bent normal's moment over a raised interval, from
+    the unit vectors of the old horizon ``(hc, hs)`` and the new ``(new_hc, new_hs)``:
+    :func:`ssffao.reference.slices.bent_moment`, ``G_c = (s sin^3 - c cos^3) / 3``,
+    ``G_s = c sin^3 / 3 + s (cos^3 / 3 - cos)``."""
+    h3c, h3s = hc * hc * hc, hs * hs * hs
+    n3c, n3s = new_hc * new_hc * new_hc, new_hs * new_hs * new_hs
+    gc = ((s * h3s - c * h3c) - (s * n3s - c * n3c)) / 3.0
+    gs = (c * h3s / 3.0 + s * (h3c / 3.0 - hc)) - (c * n3s / 3.0 + s * (n3c / 3.0 - new_hc))
+    return gc, gs
+
+
+@numba.njit(**INLINE)
 def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, levels):
     """:func:`raise_interval` for a dense (near-field) sample, which needs no clip: one
     piece ``[theta_S, theta_h]`` against the segment from the previous sample (``x``: it
     relative to ``P`` in the ``(V, t)`` frame) or, after a gap, against ``S``'s skirt.
-    Returns ``(dI, new_hc, new_hs, wide)``."""
+    Returns ``(dI, new_hc, new_hs, wide, measure)``."""
     pa, pb, va, vb, ta, tb, c, s = fr
     ln = math.sqrt(wv * wv + wt * wt)
     il = 1.0 / ln
@@ -380,7 +393,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
     measure = _measure(c, s, new_hc, new_hs, hc, hs, delta)
     if endpoint or kind == PREV_NONE:
         return (measure * falloff_value(fo, ln), new_hc,
-                new_hs, False)
+                new_hs, False, measure)
     inv_r = 1.0 / fo.radius
     segment = kind == PREV_POINT
     if segment:
@@ -397,7 +410,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
         oc, os_ = wv + ln * hc, wt + ln * hs
         if not ((c * oc + s * os_) * os_ > 0.0):
             return (measure * falloff_value(fo, ln),
-                    new_hc, new_hs, False)
+                    new_hc, new_hs, False, measure)
         nn = (oc * oc + os_ * os_) * (il * il)
         cr = (oc * es - os_ * ec) * il
         lam = (xc * os_ - xs * oc) * il
@@ -414,12 +427,12 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
             if cr != 0.0 and (lam == 0.0 or (lam > 0.0) == (cr > 0.0)) and (
                     d_num == 0.0 or (d_num > 0.0) == (cr > 0.0)):
                 f = _falloff_at(fo, inv_r, d_num, cr, nn)
-        return measure * f, new_hc, new_hs, False
+        return measure * f, new_hc, new_hs, False, measure
     num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc, xs, ec,
                                es, segment, ln, fo, inv_r, levels)
     if den > 0.0:
-        return measure * (num / den), new_hc, new_hs, wide
-    return measure * falloff_value(fo, ln), new_hc, new_hs, wide
+        return measure * (num / den), new_hc, new_hs, wide, measure
+    return measure * falloff_value(fo, ln), new_hc, new_hs, wide, measure
 
 
 @numba.njit(**JIT)
@@ -432,8 +445,10 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
     near-edge view ray is ``(ea, eb)`` (perspective: a direction; orthographic: ``ea`` is
     its ``a``). See :func:`ssffao.reference.slices.raise_interval` for the model.
 
-    Returns ``(dI, new_hc, new_hs, wide)``: the integral's increment, the new horizon, and
-    whether the quadrature used more than one node.
+    Returns ``(dI, new_hc, new_hs, wide, measure)``: the integral's increment, the new
+    horizon, whether the quadrature used more than one node, and the interval's
+    cosine-weighted measure (``dI / measure`` is its mean falloff; the bent normal's
+    moment, :func:`bent_moment`, uses it).
     """
     pa, pb, va, vb, ta, tb, c, s = fr
     ln = math.sqrt(wv * wv + wt * wt)
@@ -445,7 +460,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
     measure = _measure(c, s, new_hc, new_hs, hc, hs, delta)
     if endpoint or kind == PREV_NONE:
         return (measure * falloff_value(fo, ln), new_hc,
-                new_hs, False)
+                new_hs, False, measure)
     inv_r = 1.0 / fo.radius
     # False after a gap, True otherwise: a bool rather than the constants, for which Numba
     # would compile a copy of _piece each
@@ -524,8 +539,8 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             else:
                 num, den = n1 + n2, d1 + d2
     if den > 0.0:
-        return measure * (num / den), new_hc, new_hs, wide
-    return measure * falloff_value(fo, ln), new_hc, new_hs, wide
+        return measure * (num / den), new_hc, new_hs, wide, measure
+    return measure * falloff_value(fo, ln), new_hc, new_hs, wide, measure
 
 
 @numba.njit(**PARALLEL)

@@ -14,9 +14,9 @@ import numpy as np
 
 from ._common import IMAGE_EXTENSIONS, ext, unsupported
 from .images import read_image, read_npz, write_image
-from .png import check_ao, read_png, write_ao_png
+from .png import check_ao, read_png, write_ao_png, write_png
 
-__all__ = ["AO_EXTENSIONS", "save_ao", "load_ao"]
+__all__ = ["AO_EXTENSIONS", "save_ao", "load_ao", "save_bent_normals"]
 
 AO_EXTENSIONS = IMAGE_EXTENSIONS
 _RGBA = "RGBA"
@@ -118,3 +118,30 @@ def load_ao(path, *, channel: str | None = None) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         a = check_ao(a, where)
     return np.clip(a, 0, 1).astype(np.float32)
+
+
+def save_bent_normals(path, normals, **opts) -> None:
+    """Save bent normals ``(H, W, 3)`` (unit view-space vectors; sky 0) atomically.
+
+    ``.npy`` / ``.npz`` (key ``"bent_normals"``) / ``.pfm`` / ``.exr`` (channels R, G, B
+    = x, y, z; ``half=True`` for float16) store the vectors as float32; ``.png`` stores
+    the usual normal-map encoding, 8-bit RGB ``round(255 (n + 1) / 2)`` (sky: mid grey).
+    """
+    e = ext(path)
+    if e not in AO_EXTENSIONS:
+        raise unsupported(path, AO_EXTENSIONS)
+    n = np.asarray(normals)
+    where = f"cannot save bent normals {os.fspath(path)}"
+    if n.ndim != 3 or n.shape[2] != 3 or n.dtype.kind != "f":
+        raise ValueError(f"{where}: expected a float array (H, W, 3), got {n.dtype} {n.shape}")
+    if not np.all(np.isfinite(n)):
+        raise ValueError(f"{where}: non-finite values")
+    if e == ".png":
+        if opts:
+            raise ValueError(f"{where}: a PNG takes no options, got {', '.join(opts)}")
+        codes = np.round(255 * (np.clip(n, -1, 1) + 1) / 2).astype(np.uint8)
+        write_png(path, codes)
+        return
+    if e == ".npz":
+        opts.setdefault("key", "bent_normals")
+    write_image(path, n.astype(np.float32), **opts)

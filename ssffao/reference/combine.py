@@ -28,7 +28,8 @@ from .mipmap import depth_pyramid, mipmap_far_field
 from .nearfield import near_field
 from .proxy import build_proxy
 from .receivers import receivers
-from .slices import directions, obscurance, slice_weights
+from .slices import (bent_normal, directions, obscurance, slice_axes, slice_weights,
+                     unoccluded_moment)
 from .sparse import sparse_far_field
 
 __all__ = ["ObscuranceResult", "ambient_obscurance"]
@@ -37,12 +38,15 @@ __all__ = ["ObscuranceResult", "ambient_obscurance"]
 @dataclass
 class ObscuranceResult:
     """Inner-image arrays: ``obscurance`` A, ``far`` (far-field part of A), ``sky`` mask;
-    ``stats``: what the fast path sampled and skipped (empty for the reference)."""
+    ``stats``: what the fast path sampled and skipped (empty for the reference);
+    ``bent``: the bent normals ``(H', W', 3)`` in view space (sky: 0) when asked for,
+    else None."""
 
     obscurance: np.ndarray
     far: np.ndarray
     sky: np.ndarray
     stats: dict = field(default_factory=dict)
+    bent: np.ndarray | None = None
 
     @property
     def visibility(self):
@@ -50,9 +54,11 @@ class ObscuranceResult:
 
 
 def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
-                       method: str = "ssffao") -> ObscuranceResult:
+                       method: str = "ssffao", bent_normals: bool = False) -> ObscuranceResult:
     """Obscurance of every inner pixel by ``method`` (``ssffao``, ``mipmap``, ``sparse`` or
-    ``dense``) in the NumPy reference."""
+    ``dense``) in the NumPy reference; with ``bent_normals``, also the bent normals
+    (:func:`~ssffao.reference.slices.bent_normal`: each half-slice's unoccluded moment,
+    the whole hemisphere's minus what its raised intervals occlude, weighted like A)."""
     settings = settings or Settings()
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
@@ -62,6 +68,16 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     alphas = directions(n)
     total = np.zeros((n, len(rec)))
     far = np.zeros((n, len(rec)))
+    moments = np.zeros((n, len(rec), 3)) if bent_normals else None
+
+    def keep_moment(j, state):
+        if moments is not None:
+            net = unoccluded_moment(state.c, state.s) - state.moment
+            e_a, e_b = slice_axes(gbuffer.camera, alphas[j], rec.u, rec.v)
+            v3 = state.v[:, :1] * e_a + state.v[:, 1:] * e_b
+            t3 = state.t[:, :1] * e_a + state.t[:, 1:] * e_b
+            moments[j] = net[:, :1] * v3 + net[:, 1:] * t3
+
     pyramid = depth_pyramid(gbuffer.depth) if method == "mipmap" else None
     for k in range(n // 2):
         proxy = build_proxy(gbuffer, settings, alphas[k]) if method == "ssffao" else None
@@ -70,6 +86,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                 state = dense_march(gbuffer, rec, alphas[j], start_state(gbuffer, rec, alphas[j]),
                                     settings)
                 total[j] = state.integral
+                keep_moment(j, state)
                 continue
             state = start_state(gbuffer, rec, alphas[j], from_receiver=not settings.far_only)
             if not settings.far_only:
@@ -83,8 +100,14 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                 sparse_far_field(gbuffer, rec, j, state, settings)
             total[j] = state.integral
             far[j] = state.integral - near
+            keep_moment(j, state)
     weights = slice_weights(gbuffer.camera, rec.u, rec.v, n)
     a = rec.scatter(obscurance(total, weights), gbuffer)
     a_far = rec.scatter(obscurance(far, weights), gbuffer)
     sky = ~np.isfinite(gbuffer.depth[gbuffer.inner])
-    return ObscuranceResult(a, a_far, sky)
+    bent = None
+    if bent_normals:
+        b = bent_normal(moments, weights, rec.normal)
+        bent = np.zeros(gbuffer.inner_shape + (3,))
+        bent[rec.rows - gbuffer.gy, rec.cols - gbuffer.gx] = b
+    return ObscuranceResult(a, a_far, sky, bent=bent)

@@ -97,7 +97,9 @@ class Horizon:
     ``h``: the horizon as the unit vector ``(cos theta_h, sin theta_h)`` in the ``(V, t)``
     frame; ``prev``, ``prev_kind``: the previous sample and whether it is a point
     (``PREV_POINT``), a skirt after a gap (``PREV_SKIRT``) or none (``PREV_NONE``);
-    ``integral``: ``integral F(D) (n . w) sin(theta) dtheta`` so far.
+    ``integral``: ``integral F(D) (n . w) sin(theta) dtheta`` so far; ``moment``: the
+    same integrand times ``(cos theta, sin theta)``, for the bent normal
+    (:func:`ssffao.reference.slices.bent_moment`).
     """
 
     p: tuple
@@ -109,6 +111,7 @@ class Horizon:
     prev: tuple
     prev_kind: int
     integral: float = 0.0
+    moment: tuple = (0.0, 0.0)
 
 
 def start_horizon(p, v, t, c, s, *, from_receiver: bool = True) -> Horizon:
@@ -153,6 +156,13 @@ def _piece_measure(ua, ub, width, c, s):
     piece from ``ua`` to ``ub`` (``width`` apart)."""
     return (c / 2 * (ub[1] ** 2 - ua[1] ** 2) + s / 2 * width
             - s / 2 * (ub[1] * ub[0] - ua[1] * ua[0]))
+
+
+def _bent_moment(u, c, s):
+    """``(G_c, G_s)`` at the unit vector ``u``: antiderivatives of ``g cos(theta)`` and
+    ``g sin(theta)`` (:func:`ssffao.reference.slices.bent_moment`)."""
+    return ((s * u[1] ** 3 - c * u[0] ** 3) / 3,
+            c * u[1] ** 3 / 3 + s * (u[0] ** 3 / 3 - u[0]))
 
 
 def line_integral_rational(ua, ub, width, c, s, x, e, radius):
@@ -359,6 +369,10 @@ def raise_interval(hz: Horizon, sample, valid: bool, falloff, *, perspective=Tru
             if kind != PREV_NONE and den > 0:
                 fmean = num / den
         hz.integral += measure * fmean
+        # the bent normal's moment: F times G(theta_h) - G(theta_S) (slices.bent_moment)
+        gh, gs_ = _bent_moment(uh, c, s), _bent_moment(us, c, s)
+        hz.moment = (hz.moment[0] + fmean * (gh[0] - gs_[0]),
+                     hz.moment[1] + fmean * (gh[1] - gs_[1]))
         hz.h = us
     if valid:
         hz.prev, hz.prev_kind = (float(sample[0]), float(sample[1])), PREV_POINT

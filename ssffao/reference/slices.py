@@ -87,13 +87,15 @@ import math
 import numpy as np
 
 from ..camera import Camera
-from ..constants import CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE, NARROW_INTERVAL, NARROW_SIN  # noqa: F401
+from ..constants import (BENT_MOMENT_MIN, CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE,  # noqa: F401
+                         NARROW_INTERVAL, NARROW_SIN)
 from ..falloff import RATIONAL
 
 __all__ = [
     "directions", "orientation_of", "plane_coords", "receiver_frame", "slice_weights",
     "tangent_angle", "occluded_measure", "HorizonState", "horizon_update",
-    "line_integral_rational", "halfline_end", "obscurance",
+    "line_integral_rational", "halfline_end", "obscurance", "bent_moment",
+    "unoccluded_moment", "slice_axes", "bent_normal",
 ]
 
 PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
@@ -269,7 +271,8 @@ class HorizonState:
 
     ``theta``: current horizon (starts at the tangent angle); ``prev``, ``prev_kind``:
     the previous sample and whether it is a point, a skirt (after a gap) or none;
-    ``integral``: accumulated ``integral F (n.w) sin(theta) dtheta``.
+    ``integral``: accumulated ``integral F (n.w) sin(theta) dtheta``; ``moment``: the same
+    integrand times ``(cos theta, sin theta)`` (for the bent normal, :func:`bent_moment`).
 
     A march that starts at the receiver (dense, near field) starts with ``P`` itself as
     the previous sample: the sheet is continuous from ``P``, so rays below the first
@@ -287,6 +290,9 @@ class HorizonState:
         self.prev = p.copy() if from_receiver else np.zeros(shape + (2,))
         self.prev_kind = np.full(shape, PREV_POINT if from_receiver else PREV_NONE, np.int8)
         self.integral = np.zeros(shape)
+        # integral F(D) g (cos theta, sin theta) dtheta: the occluded part of the bent
+        # normal's moment (bent_moment)
+        self.moment = np.zeros(shape + (2,))
 
     @property
     def theta(self):
@@ -628,12 +634,74 @@ def horizon_update(state: HorizonState, sample, valid, falloff, *, camera_perspe
             with np.errstate(invalid="ignore", divide="ignore"):
                 fmean = np.where((kind != PREV_NONE) & (den > 0), num / den, fmean)
         state.integral[idx] += measure * fmean
+        state.moment[idx] += fmean[:, None] * (bent_moment(uh, c, s) - bent_moment(us_, c, s))
         state.h[idx] = us_
     # previous sample: the new point where valid, a skirt marker after a gap
     upd = active & valid
     state.prev[upd] = sample[upd]
     state.prev_kind[upd] = PREV_POINT
     state.prev_kind[active & ~valid] = PREV_SKIRT
+
+
+def bent_moment(u, c, s):
+    """``(G_c, G_s)`` at unit vectors ``u = (cos theta, sin theta)``: antiderivatives of
+    ``g cos(theta)`` and ``g sin(theta)``, ``g = (c cos(theta) + s sin(theta)) sin(theta)``,
+
+        G_c = (s sin^3 - c cos^3) / 3,     G_s = c sin^3 / 3 + s (cos^3 / 3 - cos).
+
+    A raised interval ``[theta_S, theta_h]`` with mean falloff ``F`` adds
+    ``F (G(theta_h) - G(theta_S))`` to the occluded moment (exact where ``F`` is constant
+    over the interval; the mean is the one the obscurance uses)."""
+    u0, u1 = u[..., 0], u[..., 1]
+    return np.stack([(s * u1 ** 3 - c * u0 ** 3) / 3,
+                     c * u1 ** 3 / 3 + s * (u0 ** 3 / 3 - u0)], axis=-1)
+
+
+def unoccluded_moment(c, s):
+    """``integral g (cos theta, sin theta) dtheta`` over the half-slice's whole hemisphere,
+    ``theta`` from 0 (``V``) to the tangent angle ``theta_n``: the moment with nothing
+    occluded."""
+    norm = np.hypot(c, s)
+    u_n = np.stack([-s / norm, c / norm], axis=-1)
+    u_0 = np.stack([np.ones_like(c), np.zeros_like(c)], axis=-1)
+    return bent_moment(u_n, c, s) - bent_moment(u_0, c, s)
+
+
+def slice_axes(camera: Camera, alpha: float, u, v):
+    """View-space 3-D axes ``e_a, e_b`` (``(..., 3)`` each) of the slice planes of half-
+    direction ``alpha`` through pixels ``(u, v)``: ``e_a = (T^, 0)``,
+    ``e_b = (q_x, q_y, -1) / kappa`` (orthographic ``(0, 0, -1)``), so that the in-plane
+    point ``(a, b)`` is ``a e_a + b e_b`` (see :func:`receiver_frame`)."""
+    th = _t_hat(camera, alpha)
+    u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+    e_a = np.zeros(u.shape + (3,))
+    e_a[..., 0], e_a[..., 1] = th[0], th[1]
+    e_b = np.zeros(u.shape + (3,))
+    if camera.is_perspective:
+        rx, ry = camera.ray_xy(u, v)
+        rho = rx * th[0] + ry * th[1]
+        qx, qy = rx - rho * th[0], ry - rho * th[1]
+        kappa = np.sqrt(1.0 + qx * qx + qy * qy)
+        e_b[..., 0], e_b[..., 1], e_b[..., 2] = qx / kappa, qy / kappa, -1.0 / kappa
+    else:
+        e_b[..., 2] = -1.0
+    return e_a, e_b
+
+
+def bent_normal(moments, weights, normals) -> np.ndarray:
+    """The bent normal: the cosine-weighted mean unoccluded direction,
+
+        B ~ sum_j W_j (M_j^full - M_j^occ) . (V_3, t_3),
+
+    normalised; ``moments`` ``(N, n, 3)`` are each half-slice's unoccluded moment
+    (:func:`unoccluded_moment` minus the occluded one) already in view space,
+    ``weights`` ``(N, n)`` the slice weights. Where (almost) nothing is visible the
+    direction is undefined and the normal is returned."""
+    m = np.sum(np.asarray(weights)[..., None] * np.asarray(moments), axis=0)
+    norm = np.linalg.norm(m, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        b = m / norm
+    return np.where(norm > BENT_MOMENT_MIN * (2 * np.pi / 3), b, normals)
 
 
 def obscurance(integrals, weights) -> np.ndarray:
