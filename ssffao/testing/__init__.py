@@ -61,8 +61,9 @@ Modules
 :mod:`~ssffao.testing.scenes` (planes, scaling, transposition, ``reference_ao`` /
 ``fast_ao``), :mod:`~ssffao.testing.checks` (whole-image invariants),
 :mod:`~ssffao.testing.stages` (proxy, running sums, sector average, slice weights),
-:mod:`~ssffao.testing.known` (checks with a positive known answer: an exact step profile,
-the unit-bins identity) and
+:mod:`~ssffao.testing.known` (checks with a positive known answer: every half-slice
+integrated exactly on a sky-free buffer, a step and a pit seen by either camera, the
+unit-bins identity) and
 :mod:`~ssffao.testing.strategies` (Hypothesis). Every public name is re-exported here.
 """
 
@@ -70,8 +71,9 @@ from __future__ import annotations
 
 from .checks import (check_close, check_monotone_heightfield, check_plane_unoccluded,
                      check_rejects, check_scale_invariance, check_transpose)
-from .known import (STEP_PROFILE_ERROR, STEP_PROFILE_RATIONAL_ERROR, check_step_profile,
-                    check_unit_bins, step_profile, step_profile_obscurance,
+from .known import (PIT_TOLERANCE, STEP_PROFILE_ERROR, STEP_PROFILE_RATIONAL_ERROR, check_pit,
+                    check_step_profile, check_unit_bins, pit_obscurance, pit_profile,
+                    slice_obscurance, step_profile, step_profile_obscurance,
                     step_profile_tolerance, unit_bins_settings)
 from .scenes import (fast_ao, plane_depth, plane_normal_visible, reference_ao, scaled_gbuffer,
                      scaled_settings, scene_scale, transposed_gbuffer, unit_falloff_settings,
@@ -93,10 +95,11 @@ __all__ = [
     "check_close", "check_plane_unoccluded", "check_scale_invariance",
     "check_monotone_heightfield", "check_transpose", "check_proxy_conservative",
     "check_running_sums", "check_sector_average", "check_slice_weights",
-    "check_rejects", "check_step_profile", "check_unit_bins",
+    "check_rejects", "check_step_profile", "check_pit", "check_unit_bins",
     # known answers
-    "STEP_PROFILE_ERROR", "STEP_PROFILE_RATIONAL_ERROR", "step_profile",
-    "step_profile_obscurance", "step_profile_tolerance", "unit_bins_settings",
+    "STEP_PROFILE_ERROR", "STEP_PROFILE_RATIONAL_ERROR", "PIT_TOLERANCE", "slice_obscurance",
+    "step_profile", "step_profile_obscurance", "step_profile_tolerance", "pit_profile",
+    "pit_obscurance", "unit_bins_settings",
     # strategies
     "cameras", "depth_buffers", "gbuffers", "settings", "ao_cases", "raised_depths",
     "bad_depths",
