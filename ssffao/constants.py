@@ -93,6 +93,8 @@ name                     value              unit                 float32 port
 ``STAGE_RTOL``           ``1e-12``          relative             not measured
 ``PLANE_RTOL``           ``1e-9``           relative             not measured (the check adds 64 ulp
                                                                  of the depth's own dtype)
+``QUADRATURE_START``     ``1e-9``           relative to the      none (the test kit's quadrature
+                                            scene's extent       answers, computed in float64)
 =======================  =================  ===================  ====================================
 """
 
@@ -109,6 +111,7 @@ __all__ = [
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
     "AO_ATOL", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL", "PLANE_RTOL",
+    "QUADRATURE_START",
 ]
 
 # -- sampling and geometry (both implementations) ---------------------------------------
@@ -258,3 +261,8 @@ STAGE_RTOL = 1e-12
 #: A G-buffer is a plane when its points lie within this relative distance of their
 #: best-fit plane.
 PLANE_RTOL = 1e-9
+
+#: The hemisphere quadrature of the test kit (:mod:`ssffao.testing.profiles`) starts its
+#: rays this far toward the camera (relative to the scene's extent), so that rays into
+#: the solid at a crease hit the surface at once instead of slipping along it.
+QUADRATURE_START = 1e-9

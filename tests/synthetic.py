@@ -1,8 +1,10 @@
-"""Synthetic G-buffers with known geometry for the tests."""
+"""Planes and a perspective camera for the tests. The profiles with a known answer (the
+orthographic top-down profile, its quadrature) are in the kit: :mod:`ssffao.testing`
+(:func:`~ssffao.testing.ortho_profile`, :func:`~ssffao.testing.profile_obscurance`)."""
 
 import numpy as np
 
-from ssffao.camera import OrthographicCamera, PerspectiveCamera
+from ssffao.camera import PerspectiveCamera
 from ssffao.gbuffer import GBuffer
 
 
@@ -37,15 +39,3 @@ def plane_gbuffer(normal, *, camera=None, inner=(64, 48), guard=(8, 6), offset=5
     w, h = inner
     cam = camera or perspective(w, h, gx, gy)
     return GBuffer(plane_depth(normal, cam, (h + 2 * gy, w + 2 * gx), offset), cam, gx, gy)
-
-
-def ortho_profile(profile, *, width=41, height=41, pixel=1.0, d0=100.0, guard=(0, 0)):
-    """Orthographic top-down view of a surface extruded along y, with height
-    ``profile(x)`` (view-space ``x`` of each pixel column) above the plane at depth
-    ``d0``: ``depth = d0 - profile(x)``."""
-    gx, gy = guard
-    h, w = height + 2 * gy, width + 2 * gx
-    cam = OrthographicCamera(pixel, pixel, w / 2, h / 2)
-    u, v = cam.pixel_grid(h, w)
-    x, _ = cam.ray_xy(u, v)
-    return GBuffer(d0 - profile(x), cam, gx, gy)

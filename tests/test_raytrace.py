@@ -7,8 +7,8 @@ from ssffao.falloff import make_falloff
 from ssffao.raytrace import (cosine_directions, object_space_reference,
                              screen_space_reference)
 from ssffao.settings import Settings
-from quadrature import profile_obscurance
-from synthetic import ortho_profile, perspective, plane_gbuffer
+from ssffao.testing import ortho_profile, profile_obscurance
+from synthetic import plane_gbuffer
 
 
 def test_cosine_directions_are_stratified_and_cosine_weighted(rng):

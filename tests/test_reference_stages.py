@@ -19,7 +19,8 @@ from ssffao.reference.slices import (HorizonState, directions, horizon_update, o
                                      occluded_measure, receiver_frame, slice_weights,
                                      tangent_angle)
 from ssffao.settings import Settings
-from synthetic import ortho_profile, perspective, plane_gbuffer
+from ssffao.testing import ortho_profile
+from synthetic import plane_gbuffer
 
 # -- stage 2: slices ------------------------------------------------------------------
 

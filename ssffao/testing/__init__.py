@@ -63,7 +63,8 @@ Modules
 :mod:`~ssffao.testing.stages` (proxy, running sums, sector average, slice weights),
 :mod:`~ssffao.testing.known` (checks with a positive known answer: every half-slice
 integrated exactly on a sky-free buffer, a step and a pit seen by either camera, the
-unit-bins identity) and
+unit-bins identity), :mod:`~ssffao.testing.profiles` (the continuous answer by quadrature
+over the hemisphere for profiles extruded along the rows, either camera, any normal) and
 :mod:`~ssffao.testing.strategies` (Hypothesis). Every public name is re-exported here.
 """
 
@@ -75,6 +76,8 @@ from .known import (PIT_TOLERANCE, STEP_PROFILE_ERROR, STEP_PROFILE_RATIONAL_ERR
                     check_step_profile, check_unit_bins, pit_obscurance, pit_profile,
                     slice_obscurance, step_profile, step_profile_obscurance,
                     step_profile_tolerance, unit_bins_settings)
+from .profiles import (column_profile, column_profile_obscurance, cosine_grid, ortho_profile,
+                       polyline_hits, profile_obscurance)
 from .scenes import (fast_ao, plane_depth, plane_normal_visible, reference_ao, scaled_gbuffer,
                      scaled_settings, scene_scale, transposed_gbuffer, unit_falloff_settings,
                      with_normals)
@@ -100,6 +103,9 @@ __all__ = [
     "STEP_PROFILE_ERROR", "STEP_PROFILE_RATIONAL_ERROR", "PIT_TOLERANCE", "slice_obscurance",
     "step_profile", "step_profile_obscurance", "step_profile_tolerance", "pit_profile",
     "pit_obscurance", "unit_bins_settings",
+    # quadrature over the hemisphere (extruded profiles)
+    "ortho_profile", "column_profile", "column_profile_obscurance", "profile_obscurance",
+    "polyline_hits", "cosine_grid",
     # strategies
     "cameras", "depth_buffers", "gbuffers", "settings", "ao_cases", "raised_depths",
     "bad_depths",
