@@ -241,7 +241,8 @@ def test_running_sums_and_the_centred_shrinking_window(rng):
 @pytest.mark.parametrize("cam_kind", ["perspective", "orthographic"])
 def test_far_field_with_unit_bins_reduces_to_the_dense_estimator(cam_kind, rng):
     """B0 = 1, one view, no sector averaging, no LOD, no near field, axis directions:
-    the far field's bins are the sheet's own samples on the receiver's line."""
+    the far field's bins are the sheet's own samples on the receiver's line (over random
+    buffers and settings: tests/property/test_prop_known.py)."""
     if cam_kind == "perspective":
         cam = PerspectiveCamera.from_fov(60, 24, 20, gx=4, gy=4)
     else:
