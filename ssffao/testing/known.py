@@ -367,9 +367,10 @@ def pit_profile(*, size: int = 9, row: int | None = None, col: int | None = None
     centre) lies ``pit_depth`` pixel widths (measured at ``depth``) farther from the camera;
     explicit ``normal`` at every pixel; ``F = 1`` (the constant falloff, its radius beyond
     the buffer: :func:`~ssffao.testing.unit_falloff_settings`) and a near field that
-    covers the buffer. The pit's floor is its receiver: every ray from it leaves the pit
-    over the rim of its eight neighbours or enters a wall, except for a cone about ``V``
-    of half-angle about ``atan(1 / pit_depth)``."""
+    covers the buffer. The pit's floor is its receiver: the walls up to the rim of its
+    eight neighbours occlude every ray from it but those in a narrow cone about ``V``
+    (seen from above, the rim's triangle edges lie ``1 / sqrt(2)`` to ``sqrt(2)`` pixels
+    from the floor's centre, ``pit_depth`` pixels up)."""
     h = w = int(size)
     r = h // 2 if row is None else int(row)
     c = w // 2 if col is None else int(col)
