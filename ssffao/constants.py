@@ -95,6 +95,8 @@ name                     value              unit                 float32 port
                                                                  of the depth's own dtype)
 ``SKIP_PREDICATE_RTOL``  ``1e-12``          relative             not measured (test kit only)
 ``BENT_MOMENT_MIN``      ``1e-12``          of the full moment   not measured; a few ulp of float32
+``QUADRATURE_START``     ``1e-9``           relative to the      none (the test kit's quadrature
+                                            scene's extent       answers, computed in float64)
 =======================  =================  ===================  ====================================
 """
 
@@ -112,6 +114,7 @@ __all__ = [
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
     "AO_ATOL", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL", "PLANE_RTOL",
     "SKIP_PREDICATE_RTOL", "BENT_MOMENT_MIN",
+    "QUADRATURE_START",
 ]
 
 # -- sampling and geometry (both implementations) ---------------------------------------
@@ -271,3 +274,8 @@ SKIP_PREDICATE_RTOL = 1e-12
 #: (``2 pi / 3``) has no direction (the receiver sees (almost) nothing): the normal is
 #: used instead.
 BENT_MOMENT_MIN = 1e-12
+
+#: The hemisphere quadrature of the test kit (:mod:`ssffao.testing.profiles`) starts its
+#: rays this far toward the camera (relative to the scene's extent), so that rays into
+#: the solid at a crease hit the surface at once instead of slipping along it.
+QUADRATURE_START = 1e-9

@@ -19,7 +19,8 @@ from ssffao.raytrace import screen_space_reference
 from ssffao.reference.combine import ambient_obscurance as ref_ao
 from ssffao.reference.slices import bent_normal
 from ssffao.settings import Settings
-from synthetic import ortho_profile, plane_gbuffer
+from ssffao.testing import ortho_profile
+from synthetic import plane_gbuffer
 
 METHODS = ("ssffao", "mipmap", "sparse", "dense")
 

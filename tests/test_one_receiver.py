@@ -20,7 +20,8 @@ from ssffao.reference.combine import ambient_obscurance
 from ssffao.reference.slices import HorizonState, horizon_update
 from ssffao.settings import Settings
 from ssffao.gbuffer import GBuffer
-from synthetic import ortho_profile, perspective, plane_depth
+from ssffao.testing import ortho_profile
+from synthetic import perspective, plane_depth
 
 
 def _pixels(g, a, n, rng):
