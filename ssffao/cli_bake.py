@@ -94,13 +94,16 @@ def _orbit(frames, radius, height, start, target, up, vfov):
               help=f"Rays per pixel of --method object-space (default {DEFAULT_RAYS}).")
 @click.option("--seed", type=click.IntRange(0), default=None,
               help="Seed of the rays of --method object-space (default 0).")
+@click.option("--bent-normals", "bent_normals", is_flag=True,
+              help="Also write each frame's bent normals (<name>.bent.npy or .exr: unit "
+                   "view-space vectors, the mean unoccluded direction).")
 # the bar is on by default; --progress is still accepted (it was once the pair's other half)
 @click.option("--progress", "_progress", is_flag=True, hidden=True)
 @_bake_ao_options
 @output_options
 def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
          orbit_height, orbit_start, target, up, vfov, size, guard, fmt, threads, rays, seed,
-         _progress, method, directions, b0, views, lod, near_radius, far_only, falloff, radius,
+         bent_normals, _progress, method, directions, b0, views, lod, near_radius, far_only, falloff, radius,
          impl, quiet, no_progress, as_json):
     """Bake AO for many frames: G-buffer .npz files, depth images with a camera JSON,
     folders and globs of them, or a mesh (files, scene:NAME or shared:NAME) along a
@@ -135,7 +138,7 @@ def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
                        orbit=orbit, view_defaults=view_defaults, size=size, guard=guard,
                        fmt=fmt, auto_radius=radius is None, threads=threads,
                        rays=DEFAULT_RAYS if rays is None else rays,
-                       seed=0 if seed is None else seed)
+                       seed=0 if seed is None else seed, bent_normals=bent_normals)
     except KeyboardInterrupt:
         click.echo(f"interrupted; finished frames are in {out_dir}/{bk.MANIFEST_NAME}: "
                    "rerun with --resume to go on", err=True)

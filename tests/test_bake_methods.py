@@ -201,3 +201,61 @@ def test_the_readme_orbit_of_sponza_sees_the_atrium(tmp_path):
         ao = load_ao(tmp_path / "orbit" / row["outputs"]["ao"])
         # occlusion over most of every frame (outside the building: 1.0 almost everywhere)
         assert np.mean(ao < 0.98) > 0.5 and ao.mean() < 0.9, row["frame"]
+
+
+# -- bent normals ------------------------------------------------------------------------
+
+def test_bent_normals_are_baked_beside_the_ao_and_follow_resume(tmp_path, gbuffers_small):
+    src = gbuffers_small
+    out = tmp_path / "out"
+    rows = bake([src], out, bent_normals=True)
+    assert statuses(rows) == ["ok"] * 2
+    for row in rows:
+        name = row["outputs"]["bent_normals"]
+        assert name == f"{row['frame']}.bent.npy"
+        b = np.load(out / name)
+        g = bk.discover_frames([src / f"{row['frame']}.npz"])[0].load()
+        want = compute_ao(g, settings=SETTINGS, bent_normals=True).bent_normals
+        np.testing.assert_array_equal(b, want)
+        assert row["sha256"]["bent_normals"]
+    # resume with them: skipped; without them: computed again, and the stale file removed
+    assert statuses(bake([src], out, bent_normals=True, resume=True)) == ["skipped"] * 2
+    rows = bake([src], out, resume=True)
+    assert statuses(rows) == ["ok"] * 2
+    assert "bent_normals" not in rows[0]["outputs"]
+    assert not list(out.glob("*.bent.*"))
+    # EXR: the float AO and the bent normals both in EXR, and only those
+    rows = bake([src], out, bent_normals=True, fmt="exr")
+    assert sorted(p.name for p in out.glob(f"{rows[0]['frame']}.*")) == [
+        f"{rows[0]['frame']}.{x}" for x in ("bent.exr", "exr", "json", "png")]
+
+
+def test_object_space_bakes_the_tracers_bent_normals(tmp_path):
+    rows = courtyard(tmp_path / "rt", frames=1, method="object-space", rays=16,
+                     bent_normals=True)
+    assert statuses(rows) == ["ok"]
+    b = np.load(tmp_path / "rt" / rows[0]["outputs"]["bent_normals"])
+    frame = bk.discover_frames(["scene:courtyard"], orbit={"frames": 1}, size=SIZE,
+                               guard=GUARD)[0]
+    g = frame.load()
+    mesh, _ = frame.mesh_source()
+    _, want = object_space_reference(g, mesh_to_view(mesh, g.view_matrix),
+                                     SETTINGS.falloff_fn, rays=16, seed=0, processes=1,
+                                     bent_normals=True)
+    np.testing.assert_allclose(b, want, atol=1e-6)
+    sky = ~np.isfinite(g.depth[g.inner])
+    assert np.all(b[sky] == 0)
+    np.testing.assert_allclose(np.linalg.norm(b[~sky], axis=-1), 1.0, atol=1e-5)
+
+
+def test_the_cli_bakes_bent_normals(tmp_path, gbuffers_small):
+    out = tmp_path / "cli"
+    r = run_cli(gbuffers_small, "--out", out, "--directions", 8, "--radius", 3.0,
+                "--bent-normals", "--no-progress")
+    assert r.exit_code == 0, r.output
+    assert len(list(out.glob("*.bent.npy"))) == 2
+
+
+@pytest.fixture
+def gbuffers_small(tmp_path):
+    return write_gbuffers(tmp_path / "in", orbit_gbuffers()[:2], 2)

@@ -67,15 +67,16 @@ ROW_FIELDS = {
 
 def settings_hash(frame: Frame, settings: Settings, method: str = "ssffao",
                   impl: str = "fast", *, auto_radius: bool = False,
-                  rays: int = DEFAULT_RAYS, seed: int = 0) -> str:
+                  rays: int = DEFAULT_RAYS, seed: int = 0, bent_normals: bool = False) -> str:
     """Hash of everything a frame's outputs depend on besides its input file.
 
     For the screen-space methods ``settings.digest(method, impl)``; for
     ``"object-space"`` the tracer's ``rays`` and ``seed`` (its other settings are the
     falloff's). Then, for every method: the falloff as it acts (kind, radius, support, a
     user function's table), with the radius left out when ``auto_radius`` (then it is a
-    function of the input), ``auto_radius`` itself, and :meth:`Frame.render_key` (mesh
-    frames: mesh, camera, size, guard band).
+    function of the input), ``auto_radius`` itself, :meth:`Frame.render_key` (mesh
+    frames: mesh, camera, size, guard band), and ``bent_normals`` when set (a bake
+    without them keeps the key it always had).
     """
     base = _with_radius(settings, 1.0) if auto_radius else _used(settings)
     if method == OBJECT_SPACE:
@@ -84,6 +85,8 @@ def settings_hash(frame: Frame, settings: Settings, method: str = "ssffao",
         d = {"ao": base.digest(method, impl)}
     d.update(method=method, falloff=_falloff_key(base), auto_radius=bool(auto_radius),
              render=frame.render_key())
+    if bent_normals:
+        d["bent_normals"] = True
     return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -95,21 +95,26 @@ def _processes(threads):
     return threads or os.cpu_count() or 1
 
 
-def _compute(frame, gbuffer, method, settings, impl, *, threads, rays, seed):
-    """``(visibility, seconds, stats, impl_used)`` of one frame."""
+def _compute(frame, gbuffer, method, settings, impl, *, threads, rays, seed,
+             bent_normals=False):
+    """``(visibility, seconds, stats, impl_used, bent)`` of one frame (``bent``: the bent
+    normals, or None)."""
     if method != OBJECT_SPACE:
         res = compute_ao(gbuffer, method=method, settings=settings, impl=impl,
-                         threads=_numba_threads(threads))
-        return res.visibility, res.seconds, res.stats, res.impl
+                         threads=_numba_threads(threads), bent_normals=bent_normals)
+        return res.visibility, res.seconds, res.stats, res.impl, res.bent_normals
     from ..raytrace import object_space_reference
     from ..scenes.render import mesh_to_view
     t0 = time.perf_counter()
     mesh, _ = frame.mesh_source()
-    a, trace = object_space_reference(gbuffer, mesh_to_view(mesh, gbuffer.view_matrix),
-                                      settings.falloff_fn, rays=rays, seed=seed,
-                                      processes=_processes(threads), return_stats=True)
+    traced = object_space_reference(gbuffer, mesh_to_view(mesh, gbuffer.view_matrix),
+                                    settings.falloff_fn, rays=rays, seed=seed,
+                                    processes=_processes(threads), return_stats=True,
+                                    bent_normals=bent_normals)
+    a, trace = traced[0], traced[-1]
+    bent = traced[1].astype(np.float32) if bent_normals else None
     # the rounding of compute_ao's visibility
     a = np.clip(a, 0, 1).astype(np.float32)
     seconds = time.perf_counter() - t0
     return ((1 - a).astype(np.float32), seconds,
-            {"rays": trace.rays, "processes": trace.processes}, None)
+            {"rays": trace.rays, "processes": trace.processes}, None, bent)

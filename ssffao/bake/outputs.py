@@ -1,8 +1,9 @@
 """The output files of a frame: names, atomic writes with their checksums, and cleaning.
 
 Every frame ``name`` owns these files in the output folder: ``<name>.npy`` or
-``<name>.exr`` (the float AO, one of :data:`FORMATS`), ``<name>.png`` (the preview) and
-``<name>.json`` (the sidecar, its record). After a frame finishes, the folder holds
+``<name>.exr`` (the float AO, one of :data:`FORMATS`), ``<name>.png`` (the preview),
+``<name>.json`` (the sidecar, its record) and, when asked for, ``<name>.bent.npy`` or
+``<name>.bent.exr`` (the bent normals). After a frame finishes, the folder holds
 exactly the files its record lists (an AO file of the other format is removed); after it
 fails, none of them (the record and the outputs of an earlier run are removed, so that
 nothing in the folder claims a result this run could not confirm).
@@ -28,8 +29,10 @@ _TEMP_RE = re.compile(r"^\..+\.tmp(\.[A-Za-z0-9]+)?$")
 
 
 def output_names(name: str, fmt: str = "npy") -> dict:
-    """The output files of frame ``name``: ``{"ao", "preview", "sidecar"}``."""
-    return {"ao": f"{name}.{fmt}", "preview": f"{name}.png", "sidecar": f"{name}.json"}
+    """The output files of frame ``name``: ``{"ao", "preview", "sidecar", "bent_normals"}``
+    (the last only written when asked for)."""
+    return {"ao": f"{name}.{fmt}", "preview": f"{name}.png", "sidecar": f"{name}.json",
+            "bent_normals": f"{name}.bent.{fmt}"}
 
 
 def _all_names(name: str) -> list[str]:
@@ -64,14 +67,22 @@ def _write_hashed(path: Path, write) -> str:
     return digest
 
 
-def _write_outputs(out_dir: Path, name: str, fmt: str, visibility) -> tuple[dict, dict]:
-    """Write the float AO and the preview: ``(outputs, sha256)`` for the frame's row."""
+def _write_outputs(out_dir: Path, name: str, fmt: str, visibility,
+                   bent=None) -> tuple[dict, dict]:
+    """Write the float AO, the preview and, if given, the bent normals: ``(outputs,
+    sha256)`` for the frame's row."""
     from ..io import save_ao, write_ao_png
+    from ..io.ao import save_bent_normals
     names = output_names(name, fmt)
     sums = {"ao": _write_hashed(out_dir / names["ao"], lambda p: save_ao(p, visibility)),
             "preview": _write_hashed(out_dir / names["preview"],
                                      lambda p: write_ao_png(p, visibility))}
-    return {"ao": names["ao"], "preview": names["preview"]}, sums
+    outputs = {"ao": names["ao"], "preview": names["preview"]}
+    if bent is not None:
+        sums["bent_normals"] = _write_hashed(out_dir / names["bent_normals"],
+                                             lambda p: save_bent_normals(p, bent))
+        outputs["bent_normals"] = names["bent_normals"]
+    return outputs, sums
 
 
 def _write_sidecar(out_dir: Path, name: str, text: str) -> None:
@@ -85,10 +96,13 @@ def _remove(out_dir: Path, names) -> None:
             os.remove(out_dir / n)
 
 
-def _remove_other_formats(out_dir: Path, name: str, fmt: str) -> None:
-    """Remove the frame's AO file of the formats other than ``fmt`` (stale outputs of an
-    earlier run)."""
-    _remove(out_dir, [output_names(name, f)["ao"] for f in FORMATS if f != fmt])
+def _remove_other_formats(out_dir: Path, name: str, fmt: str, bent: bool = False) -> None:
+    """Remove the frame's AO file of the formats other than ``fmt``, and its bent normals
+    of those formats (of every format without ``bent``): stale outputs of an earlier
+    run."""
+    names = [output_names(name, f)["ao"] for f in FORMATS if f != fmt]
+    names += [output_names(name, f)["bent_normals"] for f in FORMATS if f != fmt or not bent]
+    _remove(out_dir, names)
 
 
 def _invalidate(out_dir: Path, frame) -> None:

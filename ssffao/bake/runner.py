@@ -40,7 +40,7 @@ def _check_frame(frame: Frame, method: str, out: Path, inputs=None) -> None:
 def run_frame(frame: Frame, settings: Settings | None = None, method: str = "ssffao",
               impl: str = "fast", out_dir=".", *, fmt: str = "npy", auto_radius: bool = False,
               threads: int | None = None, run: str | None = None, rays: int = DEFAULT_RAYS,
-              seed: int = 0) -> dict:
+              seed: int = 0, bent_normals: bool = False) -> dict:
     """Load one frame, compute its AO and write its outputs; never raises for a bad frame.
 
     This is the unit of work of :func:`bake`, locally and as a Dask task.
@@ -72,6 +72,9 @@ def run_frame(frame: Frame, settings: Settings | None = None, method: str = "ssf
         Id of the batch, recorded in the row.
     rays, seed : int
         ``"object-space"``: rays per pixel and the seed of their directions.
+    bent_normals : bool
+        Also write the bent normals (``<name>.bent.<fmt>``; the object-space tracer's
+        estimate for ``"object-space"``).
 
     Returns
     -------
@@ -95,7 +98,7 @@ def run_frame(frame: Frame, settings: Settings | None = None, method: str = "ssf
         rays, seed = int(rays), int(seed)
         _check_frame(frame, method, out)
         key = settings_hash(frame, settings, method, impl, auto_radius=auto_radius,
-                            rays=rays, seed=seed)
+                            rays=rays, seed=seed, bent_normals=bent_normals)
         row = _base_row(frame, key, method, impl_row)
         g = frame.load()
         t_load = time.perf_counter()
@@ -104,12 +107,13 @@ def run_frame(frame: Frame, settings: Settings | None = None, method: str = "ssf
             s = _with_radius(settings, radius)
         else:
             s, source = _used(settings), "settings"
-        visibility, seconds, stats, impl_used = _compute(frame, g, method, s, impl,
-                                                         threads=threads, rays=rays,
-                                                         seed=seed)
+        visibility, seconds, stats, impl_used, bent = _compute(
+            frame, g, method, s, impl, threads=threads, rays=rays, seed=seed,
+            bent_normals=bent_normals)
         t_ao = time.perf_counter()
-        row["outputs"], row["sha256"] = _write_outputs(out, frame.name, fmt, visibility)
-        _remove_other_formats(out, frame.name, fmt)
+        row["outputs"], row["sha256"] = _write_outputs(out, frame.name, fmt, visibility,
+                                                       bent)
+        _remove_other_formats(out, frame.name, fmt, bent=bent is not None)
         t_end = time.perf_counter()
         row["status"] = "ok"
         if impl_used not in (None, impl):
@@ -155,7 +159,7 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
          progress: bool = True, camera=None, orbit: dict | None = None, size=(320, 180),
          guard=0.1, view_defaults: dict | None = None, fmt: str = "npy",
          auto_radius: bool = False, threads: int | None = None, rays: int = DEFAULT_RAYS,
-         seed: int = 0) -> list[dict]:
+         seed: int = 0, bent_normals: bool = False) -> list[dict]:
     """Bake AO for every frame of ``inputs`` into ``out_dir``.
 
     Parameters
@@ -194,6 +198,8 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
     rays, seed : int
         ``"object-space"``: rays per pixel (default 256) and the seed of their
         directions.
+    bent_normals : bool
+        Also write each frame's bent normals (:func:`run_frame`).
 
     Returns
     -------
@@ -235,10 +241,11 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
     out.mkdir(parents=True, exist_ok=True)
     run = uuid.uuid4().hex[:12]
     keys = {f.index: settings_hash(f, settings, method, impl, auto_radius=auto_radius,
-                                   rays=rays, seed=seed)
+                                   rays=rays, seed=seed, bent_normals=bent_normals)
             for f in frames}
     task = dict(settings=settings, method=method, impl=impl, out_dir=str(out), fmt=fmt,
-                auto_radius=auto_radius, threads=threads, run=run, rays=rays, seed=seed)
+                auto_radius=auto_radius, threads=threads, run=run, rays=rays, seed=seed,
+                bent_normals=bool(bent_normals))
     rows: dict[int, dict] = {}
     with folder_lock(out, run):
         _clean_temporaries(out)
