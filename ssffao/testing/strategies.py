@@ -246,10 +246,13 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
     piece integral, segment / endpoint falloff distance, every skip on/off. Keyword ``fixed`` fields override (a value or a
     strategy), e.g. ``settings(views=2, falloff=st.sampled_from(["linear", "constant"]))``.
 
-    ``far_spacing`` stays below ``4 / pi`` by default: with ``far_spacing * 2 pi / N >= 2``
-    the fast path's reach computation (``_reach_levels``) never terminates for a
-    finite-support falloff (OverflowError); ``tests/property/test_prop_skips.py`` keeps an
-    xfail reproduction. Pass ``far_spacing=...`` to draw outside it.
+    ``far_spacing`` is drawn from ``[0.5, 1.25]`` by default, around its default 1.
+    Wider spacings, where ``far_spacing * 2 pi / N >= 2`` and every LOD level's bin
+    length fits the spacing from the far field's first bin on, are valid: the reach skip
+    caps the level at the levels built, and
+    ``tests/property/test_prop_skips.py::test_wide_far_spacing_with_finite_falloff``
+    checks such a case (finite-support falloff, skip on equals off). Pass
+    ``far_spacing=...`` to draw them here.
     """
     st = _st()
     lo, hi = (math.log10(r) for r in radius_rel)
@@ -283,17 +286,85 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
     return st.fixed_dictionaries(base).map(lambda kw: Settings(**kw))
 
 
-def ao_cases(*, gbuffer_kwargs=None, settings_kwargs=None):
+OCCLUDER_KINDS = ("pit", "box", "step")
+
+OCCLUDED_RADIUS_REL = (0.2, 3.0)
+"""The falloff radius, relative to :func:`scene_scale`, of the :func:`ao_cases` draws that
+carry an occluder: wide enough that the occluder's walls are within the falloff's reach."""
+
+
+def with_occluder(gbuffer: GBuffer, *, kinds=OCCLUDER_KINDS):
+    """``gbuffer`` with an occluder of ``kinds`` stamped around one of its finite inner
+    pixels (at least 2 pixels inside the inner border where there is one): a ``pit`` (a rectangle, half-sizes 2..H/4 by 2..W/4 inner pixels, moved away
+    from the camera: the receivers on its floor face walls on every side), a ``box`` (the
+    rectangle moved toward the camera: its surround faces it) or a ``step`` (a half-plane
+    of any orientation through the pixel moved toward the camera). Depth is scaled about
+    the camera by ``1 + k`` (pit) or ``1 - k`` (box, step), ``k`` in ``[0.3, 0.8]``, so a
+    plane stays a plane and sky stays sky; the dtype is kept, and explicit normals are
+    reconstructed from the new depth. A buffer without a finite inner pixel is returned as
+    it is."""
+    st = _st()
+
+    @st.composite
+    def build(draw):
+        d = np.asarray(gbuffer.depth, np.float64)
+        rs, cs = gbuffer.inner
+        fin = np.isfinite(d[rs, cs])
+        if not fin.any():
+            return gbuffer
+        # away from the inner border where there is room: a receiver on the buffer's edge
+        # next to the occluder has one neighbour to reconstruct its normal from, the
+        # occluder's, and its hemisphere then lies along the occluder's wall
+        inside = np.zeros_like(fin)
+        inside[2:-2, 2:-2] = fin[2:-2, 2:-2]
+        finite = np.argwhere(inside if inside.any() else fin)
+        kind = draw(st.sampled_from(tuple(kinds)))
+        r0, c0 = finite[draw(st.integers(0, len(finite) - 1))]
+        r0, c0 = r0 + rs.start, c0 + cs.start
+        ih, iw = gbuffer.inner_shape
+        r, c = np.mgrid[0:d.shape[0], 0:d.shape[1]]
+        if kind == "step":
+            ang = draw(st.floats(0, 2 * np.pi))
+            m = np.cos(ang) * (c - c0) + np.sin(ang) * (r - r0) > 0
+        else:
+            hy = draw(st.integers(2, max(2, ih // 4)))
+            hx = draw(st.integers(2, max(2, iw // 4)))
+            m = (np.abs(r - r0) <= hy) & (np.abs(c - c0) <= hx)
+        k = draw(st.floats(0.3, 0.8))
+        d = np.where(m, d * ((1 + k) if kind == "pit" else (1 - k)), d)
+        out = GBuffer(d.astype(gbuffer.depth.dtype), gbuffer.camera, gbuffer.gx, gbuffer.gy)
+        return with_normals(out) if gbuffer.normals is not None else out
+
+    return build()
+
+
+def ao_cases(*, gbuffer_kwargs=None, settings_kwargs=None, occluders=OCCLUDER_KINDS):
     """``(gbuffer, settings)`` pairs: a :func:`gbuffers` draw and :func:`settings` with
-    the radius relative to that buffer's :func:`scene_scale`."""
+    the radius relative to that buffer's :func:`scene_scale`.
+
+    So that most examples can fail, three draws in four (those Hypothesis shrinks toward)
+    stamp an occluder of ``occluders`` into the buffer (:func:`with_occluder`: a pit, a
+    box or a step) and draw the settings with the radius in :data:`OCCLUDED_RADIUS_REL`
+    (unless ``settings_kwargs`` sets ``radius_rel``) and the near field on (unless it sets
+    ``far_only``): the occluder's walls are then within the falloff's reach and seen from
+    the receivers next to them. The remaining quarter is drawn as :func:`gbuffers` and
+    :func:`settings` alone draw it (a plane, a faint relief, a tiny radius or a far field
+    past the buffer can give ``A = 0`` everywhere there). ``occluders=()`` turns the
+    stamping off."""
     st = _st()
     gk = dict(gbuffer_kwargs or {})
     sk = dict(settings_kwargs or {})
+    kinds = tuple(occluders)
 
     @st.composite
     def build(draw):
         g = draw(gbuffers(**gk))
-        s = draw(settings(scale=scene_scale(g), **sk))
+        kw = dict(sk)
+        if kinds and draw(st.integers(0, 3)) < 3:
+            g = draw(with_occluder(g, kinds=kinds))
+            kw.setdefault("radius_rel", OCCLUDED_RADIUS_REL)
+            kw.setdefault("far_only", False)
+        s = draw(settings(scale=scene_scale(g), **kw))
         return g, s
 
     return build()
