@@ -27,7 +27,16 @@ from its own tests, with scenes drawn by the strategies::
     def test_matches_reference(case, data):
         g, s = case
         T.check_close(my_ao(g, s), T.reference_ao("ssffao")(g, s),
-                      atol=T.AO_ATOL, what="AO vs the NumPy reference")
+                      atol=1e-6, what="AO vs the NumPy reference")
+
+    def test_known_invariants():
+        T.check_known_invariants(my_ao)
+
+The invariant checks (a plane, scale, monotonicity, transposition) compare an AO with
+itself or with 0, so an AO of 0 passes them all; :func:`check_known_invariants` runs each
+of them on a step with a known, positive answer and fails it. Three draws of
+:func:`ao_cases` in four carry a stamped occluder (:func:`with_occluder`), so that most
+examples have an answer that a wrong port can miss.
 
 Every ``check_*`` raises :class:`AssertionError` with a message naming the worst pixel
 (or bin) and the numbers, and returns the measured worst deviation so that a sweep can
@@ -44,8 +53,12 @@ size, camera, depth scale) rather than thousands of pixel values.
 
 Tolerances
 ----------
-:data:`AO_ATOL` (1e-9) is the agreement asked of a port against the reference (the fast
-path agrees to about 1e-13; a port in float32 will need its own, looser bound).
+:data:`AO_ATOL` (1e-9) is the agreement asked of a port against the reference for the
+dense and sparse methods. The proxy methods (ssffao, mipmap) keep a bin's highest point,
+and where samples tie exactly one rounding can pick another of them: the property suite
+holds the fast path to 1e-6 against the reference there (``PROXY_AO_ATOL`` in
+``tests/property/test_prop_fast_reference.py``). A port in float32 will need its own,
+looser bound.
 :data:`PLANE_TOLERANCE` holds the false occlusion measured on planes per method and view
 count (``tests/property/plane_sweep.py`` measures them; ``tests/property/README.md``): the dense
 estimator is exact to rounding; a conservative proxy sits *above* a tilted plane (the
@@ -62,7 +75,8 @@ Modules
 ``fast_ao``), :mod:`~ssffao.testing.checks` (whole-image invariants),
 :mod:`~ssffao.testing.stages` (proxy, running sums, sector average, slice weights),
 :mod:`~ssffao.testing.known` (checks with a positive known answer: an exact step profile,
-the unit-bins identity) and
+the unit-bins identity), :mod:`~ssffao.testing.known_invariants` (the invariant checks on
+the step profile) and
 :mod:`~ssffao.testing.strategies` (Hypothesis). Every public name is re-exported here.
 """
 
@@ -70,6 +84,7 @@ from __future__ import annotations
 
 from .checks import (check_close, check_monotone_heightfield, check_plane_unoccluded,
                      check_rejects, check_scale_invariance, check_transpose)
+from .known_invariants import check_known_invariants
 from .known import (STEP_PROFILE_ERROR, STEP_PROFILE_RATIONAL_ERROR, check_step_profile,
                     check_unit_bins, step_profile, step_profile_obscurance,
                     step_profile_tolerance, unit_bins_settings)
@@ -80,11 +95,13 @@ from .stages import (check_proxy_conservative, check_running_sums, check_sector_
                      check_slice_weights)
 from .strategies import (CAMERA_KINDS, DEPTH_KINDS, SKY_KINDS, ao_cases, bad_depths, cameras,
                          depth_buffers, gbuffers, raised_depths, settings)
+from .strategies import OCCLUDED_RADIUS_REL, OCCLUDER_KINDS, with_occluder
 from .tolerances import AO_ATOL, PLANE_TOLERANCE, PLANE_TOLERANCE_DEFAULT
 
 __all__ = [
     # constants
     "AO_ATOL", "PLANE_TOLERANCE", "PLANE_TOLERANCE_DEFAULT", "DEPTH_KINDS", "SKY_KINDS", "CAMERA_KINDS",
+    "OCCLUDER_KINDS", "OCCLUDED_RADIUS_REL",
     # scene helpers
     "plane_depth", "plane_normal_visible", "scene_scale", "scaled_gbuffer",
     "scaled_settings", "transposed_gbuffer", "with_normals", "unit_falloff_settings",
@@ -94,10 +111,11 @@ __all__ = [
     "check_monotone_heightfield", "check_transpose", "check_proxy_conservative",
     "check_running_sums", "check_sector_average", "check_slice_weights",
     "check_rejects", "check_step_profile", "check_unit_bins",
+    "check_known_invariants",
     # known answers
     "STEP_PROFILE_ERROR", "STEP_PROFILE_RATIONAL_ERROR", "step_profile",
     "step_profile_obscurance", "step_profile_tolerance", "unit_bins_settings",
     # strategies
     "cameras", "depth_buffers", "gbuffers", "settings", "ao_cases", "raised_depths",
-    "bad_depths",
+    "bad_depths", "with_occluder",
 ]

@@ -1,7 +1,14 @@
 """Whole-image checks: an implementation's ``ao_fn(gbuffer, settings)`` run through
 invariants that hold for any correct implementation (a plane occludes nothing, scale
 invariance, monotonicity in the height field, transposition), plus :func:`check_close`
-and :func:`check_rejects`."""
+and :func:`check_rejects`.
+
+The four invariants compare an AO with itself or with 0, so an AO that is 0 everywhere
+passes every one of them (a constant passes all but the plane's, an image written
+column-major the transposition). Run
+:func:`~ssffao.testing.known_invariants.check_known_invariants` once per ``ao_fn``
+with them: it runs each invariant on a step whose exact answer is known and positive,
+and rejects such an AO."""
 
 from __future__ import annotations
 
@@ -83,6 +90,8 @@ def check_plane_unoccluded(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=A
     two views store support lines tilted by +-beta, whose intersection lies above the
     plane by a tilt-dependent amount wherever the plane's in-slice slope differs from the
     tilts. The proxy methods therefore need ``tol`` from :data:`PLANE_TOLERANCE`.
+
+    An AO of 0 passes: run :func:`~ssffao.testing.check_known_invariants` with it.
     """
     if not _is_plane(gbuffer):
         raise ValueError("check_plane_unoccluded needs a plane (see plane_depth); this "
@@ -107,7 +116,10 @@ def check_scale_invariance(ao_fn, gbuffer: GBuffer, settings: Settings, factor: 
                            tol=AO_ATOL):
     """Scaling the scene about the camera by ``factor`` -- depth, falloff radius and (for
     orthographic cameras) the pixel size together -- leaves ``A`` unchanged within ``tol``
-    (absolute; ``A`` is in ``[0, 1]``). Returns the largest difference."""
+    (absolute; ``A`` is in ``[0, 1]``). Returns the largest difference.
+
+    An AO of 0, or any constant, passes: run
+    :func:`~ssffao.testing.check_known_invariants` with it."""
     a0 = _ao(ao_fn, gbuffer, settings, "unscaled")
     a1 = _ao(ao_fn, scaled_gbuffer(gbuffer, factor), scaled_settings(settings, factor),
              f"scaled by {factor:g}")
@@ -124,7 +136,10 @@ def check_monotone_heightfield(ao_fn, gbuffer: GBuffer, settings: Settings, rais
     with its neighbours' depth and move the receiver's hemisphere). Meaningful for
     ``F = 1`` (see :func:`unit_falloff_settings`): then the solid behind the sheet only
     grows, and with it the occluded part of every hemisphere. Returns the most negative
-    ``A_raised - A`` (0 if none is negative)."""
+    ``A_raised - A`` (0 if none is negative).
+
+    An AO of 0, or any constant, passes: run
+    :func:`~ssffao.testing.check_known_invariants` with it."""
     d0 = np.asarray(gbuffer.depth, np.float64)
     d1 = np.asarray(raised_depth, np.float64)
     if d1.shape != d0.shape:
@@ -164,7 +179,10 @@ def check_transpose(ao_fn, gbuffer: GBuffer, settings: Settings, *, tol=AO_ATOL)
     Exact for the dense estimator. The proxy methods (``ssffao``, ``mipmap``, ``sparse``)
     agree only on average: a receiver's sweep line is ``floor`` of its across-coordinate,
     which does not commute with the mirror for receivers exactly between two lines
-    (``tests/property/test_prop_invariance.py`` bounds their mean difference)."""
+    (``tests/property/test_prop_invariance.py`` bounds their mean difference).
+
+    An AO of 0, a constant, or an image written transposed passes: run
+    :func:`~ssffao.testing.check_known_invariants` with it."""
     _check_transposable(gbuffer, settings)
     a = _ao(ao_fn, gbuffer, settings, "original")
     at = _ao(ao_fn, transposed_gbuffer(gbuffer), settings, "transposed")
