@@ -34,9 +34,9 @@ from its own tests, with scenes drawn by the strategies::
 
 The invariant checks (a plane, scale, monotonicity, transposition) compare an AO with
 itself or with 0, so an AO of 0 passes them all; :func:`check_known_invariants` runs each
-of them on a step with a known, positive answer and fails it. Three draws of
-:func:`ao_cases` in four carry a stamped occluder (:func:`with_occluder`), so that most
-examples have an answer that a wrong port can miss.
+of them on a step with a known, positive answer and fails it. Every draw of
+:func:`ao_cases` carries a stamped occluder (:func:`occluded_cases`), so that the examples
+have an answer that a wrong port can miss.
 
 Every ``check_*`` raises :class:`AssertionError` with a message naming the worst pixel
 (or bin) and the numbers, and returns the measured worst deviation so that a sweep can
@@ -95,13 +95,14 @@ from .stages import (check_proxy_conservative, check_running_sums, check_sector_
                      check_slice_weights)
 from .strategies import (CAMERA_KINDS, DEPTH_KINDS, SKY_KINDS, ao_cases, bad_depths, cameras,
                          depth_buffers, gbuffers, raised_depths, settings)
-from .strategies import OCCLUDED_RADIUS_REL, OCCLUDER_KINDS, with_occluder
+from .strategies import (FAR_ONLY_REACH, OCCLUDED_RADIUS_REL, OCCLUDER_KINDS, occluded_cases,
+                         with_occluder)
 from .tolerances import AO_ATOL, PLANE_TOLERANCE, PLANE_TOLERANCE_DEFAULT
 
 __all__ = [
     # constants
     "AO_ATOL", "PLANE_TOLERANCE", "PLANE_TOLERANCE_DEFAULT", "DEPTH_KINDS", "SKY_KINDS", "CAMERA_KINDS",
-    "OCCLUDER_KINDS", "OCCLUDED_RADIUS_REL",
+    "OCCLUDER_KINDS", "OCCLUDED_RADIUS_REL", "FAR_ONLY_REACH",
     # scene helpers
     "plane_depth", "plane_normal_visible", "scene_scale", "scaled_gbuffer",
     "scaled_settings", "transposed_gbuffer", "with_normals", "unit_falloff_settings",
@@ -117,5 +118,5 @@ __all__ = [
     "step_profile_obscurance", "step_profile_tolerance", "unit_bins_settings",
     # strategies
     "cameras", "depth_buffers", "gbuffers", "settings", "ao_cases", "raised_depths",
-    "bad_depths", "with_occluder",
+    "bad_depths", "with_occluder", "occluded_cases",
 ]

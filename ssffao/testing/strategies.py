@@ -289,20 +289,32 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
 OCCLUDER_KINDS = ("pit", "box", "step")
 
 OCCLUDED_RADIUS_REL = (0.2, 3.0)
-"""The falloff radius, relative to :func:`scene_scale`, of the :func:`ao_cases` draws that
-carry an occluder: wide enough that the occluder's walls are within the falloff's reach."""
+"""The falloff radius, relative to :func:`scene_scale`, of :func:`occluded_cases`."""
+
+FAR_ONLY_REACH = 4
+"""The largest ``near_radius`` and ``b0`` of a far-only draw of :func:`occluded_cases`: its
+far field starts within ``2 * FAR_ONLY_REACH`` pixels of the receiver."""
 
 
 def with_occluder(gbuffer: GBuffer, *, kinds=OCCLUDER_KINDS):
     """``gbuffer`` with an occluder of ``kinds`` stamped around one of its finite inner
-    pixels (at least 2 pixels inside the inner border where there is one): a ``pit`` (a rectangle, half-sizes 2..H/4 by 2..W/4 inner pixels, moved away
-    from the camera: the receivers on its floor face walls on every side), a ``box`` (the
-    rectangle moved toward the camera: its surround faces it) or a ``step`` (a half-plane
-    of any orientation through the pixel moved toward the camera). Depth is scaled about
-    the camera by ``1 + k`` (pit) or ``1 - k`` (box, step), ``k`` in ``[0.3, 0.8]``, so a
-    plane stays a plane and sky stays sky; the dtype is kept, and explicit normals are
-    reconstructed from the new depth. A buffer without a finite inner pixel is returned as
-    it is."""
+    pixels, the pivot:
+
+    * ``pit``: a rectangle around the pivot (half-sizes 2..H/4 and 2..W/4 of the inner
+      size) moved away from the camera: the receivers on its floor face walls on every
+      side;
+    * ``box``: the rectangle moved toward the camera: its surround faces it;
+    * ``step``: a half-plane of any orientation, bounded by a line through the pivot,
+      moved toward the camera.
+
+    Depth there is scaled about the camera by ``1 + k`` (pit) or ``1 - k`` (box, step),
+    ``k`` in ``[0.3, 0.8]``, so a plane stays a plane and sky stays sky. The pivot is at
+    least 2 pixels inside the inner border where there is room (a receiver on the
+    buffer's edge reconstructs its normal from its one neighbour, the occluder, and its
+    hemisphere then lies along the wall) and no farther than the median depth (where a
+    perspective pixel spans no more than at the depth the radius is drawn relative to).
+    The dtype is kept, and explicit normals are reconstructed from the new depth. A
+    buffer without a finite inner pixel is returned as it is."""
     st = _st()
 
     @st.composite
@@ -312,12 +324,11 @@ def with_occluder(gbuffer: GBuffer, *, kinds=OCCLUDER_KINDS):
         fin = np.isfinite(d[rs, cs])
         if not fin.any():
             return gbuffer
-        # away from the inner border where there is room: a receiver on the buffer's edge
-        # next to the occluder has one neighbour to reconstruct its normal from, the
-        # occluder's, and its hemisphere then lies along the occluder's wall
         inside = np.zeros_like(fin)
         inside[2:-2, 2:-2] = fin[2:-2, 2:-2]
-        finite = np.argwhere(inside if inside.any() else fin)
+        pick = inside if inside.any() else fin
+        near = pick & (d[rs, cs] <= np.median(d[rs, cs][fin]))
+        finite = np.argwhere(near if near.any() else pick)
         kind = draw(st.sampled_from(tuple(kinds)))
         r0, c0 = finite[draw(st.integers(0, len(finite) - 1))]
         r0, c0 = r0 + rs.start, c0 + cs.start
@@ -338,34 +349,55 @@ def with_occluder(gbuffer: GBuffer, *, kinds=OCCLUDER_KINDS):
     return build()
 
 
-def ao_cases(*, gbuffer_kwargs=None, settings_kwargs=None, occluders=OCCLUDER_KINDS):
-    """``(gbuffer, settings)`` pairs: a :func:`gbuffers` draw and :func:`settings` with
-    the radius relative to that buffer's :func:`scene_scale`.
-
-    So that most examples can fail, three draws in four (those Hypothesis shrinks toward)
-    stamp an occluder of ``occluders`` into the buffer (:func:`with_occluder`: a pit, a
-    box or a step) and draw the settings with the radius in :data:`OCCLUDED_RADIUS_REL`
-    (unless ``settings_kwargs`` sets ``radius_rel``) and the near field on (unless it sets
-    ``far_only``): the occluder's walls are then within the falloff's reach and seen from
-    the receivers next to them. The remaining quarter is drawn as :func:`gbuffers` and
-    :func:`settings` alone draw it (a plane, a faint relief, a tiny radius or a far field
-    past the buffer can give ``A = 0`` everywhere there). ``occluders=()`` turns the
-    stamping off."""
+def occluded_cases(*, gbuffer_kwargs=None, settings_kwargs=None, kinds=OCCLUDER_KINDS):
+    """``(gbuffer, settings)`` pairs that see occlusion: :func:`settings` for a
+    :func:`gbuffers` draw, with the radius in :data:`OCCLUDED_RADIUS_REL` of its
+    :func:`scene_scale` (so that the falloff reaches across several pixels), and the
+    buffer with an occluder of ``kinds`` stamped into it (:func:`with_occluder`). A
+    far-only draw gets a near radius and ``b0`` of at most :data:`FAR_ONLY_REACH`, so that
+    the far field starts next to the walls. ``settings_kwargs`` override all of these
+    (``radius_rel``, ``far_only``, ``near_radius``, ``b0``) and can then draw cases that
+    see nothing."""
     st = _st()
     gk = dict(gbuffer_kwargs or {})
     sk = dict(settings_kwargs or {})
-    kinds = tuple(occluders)
+    sk.setdefault("radius_rel", OCCLUDED_RADIUS_REL)
 
     @st.composite
     def build(draw):
         g = draw(gbuffers(**gk))
         kw = dict(sk)
-        if kinds and draw(st.integers(0, 3)) < 3:
-            g = draw(with_occluder(g, kinds=kinds))
-            kw.setdefault("radius_rel", OCCLUDED_RADIUS_REL)
-            kw.setdefault("far_only", False)
+        if "far_only" not in kw:
+            kw["far_only"] = draw(st.booleans())
+            if kw["far_only"]:
+                kw.setdefault("near_radius", st.floats(0.0, float(FAR_ONLY_REACH)))
+                kw.setdefault("b0", st.integers(1, FAR_ONLY_REACH))
         s = draw(settings(scale=scene_scale(g), **kw))
-        return g, s
+        return draw(with_occluder(g, kinds=kinds)), s
+
+    return build()
+
+
+def ao_cases(*, gbuffer_kwargs=None, settings_kwargs=None, occluders=OCCLUDER_KINDS):
+    """``(gbuffer, settings)`` pairs: a :func:`gbuffers` draw and :func:`settings` with
+    the radius relative to that buffer's :func:`scene_scale`.
+
+    So that the examples can fail, each draw is one of :func:`occluded_cases`, with an
+    occluder of ``occluders`` (a pit, a box or a step) stamped into the buffer and the
+    settings drawn to see it. ``occluders=()`` draws the buffer and the settings as
+    :func:`gbuffers` and :func:`settings` alone draw them (where a plane, a faint relief,
+    a tiny radius or a far field past the buffer can give ``A = 0`` everywhere)."""
+    st = _st()
+    gk = dict(gbuffer_kwargs or {})
+    sk = dict(settings_kwargs or {})
+    kinds = tuple(occluders)
+    if kinds:
+        return occluded_cases(gbuffer_kwargs=gk, settings_kwargs=sk, kinds=kinds)
+
+    @st.composite
+    def build(draw):
+        g = draw(gbuffers(**gk))
+        return g, draw(settings(scale=scene_scale(g), **sk))
 
     return build()
 
