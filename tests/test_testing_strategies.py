@@ -1,6 +1,6 @@
-"""The kit's strategies draw examples that can fail: most draws of ``T.ao_cases()`` are
-occluded, every draw with a stamped occluder and a receiver is, and ``occluders=()`` leaves the buffers of
-``T.gbuffers`` as they are."""
+"""The kit's strategies draw examples that can fail: nearly every draw of ``T.ao_cases()``
+is occluded, every draw of ``T.occluded_cases()`` with a receiver is, a stamp moves depth
+as documented, and ``occluders=()`` leaves the buffers of ``T.gbuffers`` as they are."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from ssffao.testing.checks import _is_plane
 
 DRAWS = 60
 NON_TRIVIAL = 1e-3          # a largest A above this can show a wrong AO
-MIN_SHARE = 0.5             # of the draws of ao_cases() (three in four carry an occluder)
+OCCLUDED = 1e-2             # ao_cases(): a share MIN_SHARE of the draws has a largest A above
+MIN_SHARE = 0.9             # this (an image of sky alone has no receiver to occlude)
 
 _seeded = settings(max_examples=DRAWS, derandomize=True, database=None, deadline=None,
                    suppress_health_check=list(HealthCheck))
@@ -36,29 +37,51 @@ def test_most_ao_cases_are_occluded():
     draw()
     peaks = np.array(peaks)
     assert len(peaks) >= DRAWS
-    share = float(np.mean(peaks > NON_TRIVIAL))
+    share = float(np.mean(peaks > OCCLUDED))
     assert share >= MIN_SHARE, (f"{share:.0%} of {len(peaks)} draws of ao_cases() have a "
-                                f"largest A above {NON_TRIVIAL:g} (median {np.median(peaks):.3g})")
+                                f"largest A above {OCCLUDED:g} (median {np.median(peaks):.3g})")
 
 
 @pytest.mark.parametrize("kind", T.OCCLUDER_KINDS)
-def test_every_stamped_occluder_occludes(kind):
+def test_every_occluded_case_occludes(kind):
     ao = T.fast_ao("ssffao")
     peaks = []
 
     @settings(_seeded, max_examples=DRAWS // 3)
-    @given(data=st.data())
-    def draw(data):
-        g = data.draw(T.with_occluder(data.draw(T.gbuffers()), kinds=(kind,)))
-        s = data.draw(T.settings(scale=T.scene_scale(g), radius_rel=T.OCCLUDED_RADIUS_REL,
-                                 far_only=False))
+    @given(case=T.occluded_cases(kinds=(kind,)))
+    def draw(case):
+        g, s = case
         if np.isfinite(g.depth[g.inner]).any():        # an all-sky image has no receiver
             peaks.append(_peak(ao, g, s))
 
     draw()
     assert len(peaks) >= DRAWS // 4
-    assert min(peaks) > NON_TRIVIAL, (f"{kind}: {int(np.sum(np.array(peaks) <= NON_TRIVIAL))} "
+    assert min(peaks) > OCCLUDED, (f"{kind}: {int(np.sum(np.array(peaks) <= OCCLUDED))} "
                                       f"of {len(peaks)} stamped draws see no occlusion")
+
+
+@pytest.mark.parametrize("falloff", ["linear", "smoothstep", "constant"])
+def test_occluded_cases_reach_with_a_finite_support(falloff):
+    """The hardest case for seeing the occluder: a falloff that is 0 beyond the radius,
+    evaluated at the samples (endpoint distance), taken at pixel centres (no exact near
+    field, one-pixel steps): a wall's first sample must be nearer than the radius (a
+    far field starting beyond it can still miss it, hence a share)."""
+    ao = T.fast_ao("ssffao")
+    peaks = []
+
+    @settings(_seeded, max_examples=DRAWS // 3)
+    @given(case=T.occluded_cases(settings_kwargs=dict(
+        falloff=falloff, falloff_distance="endpoint", near_exact=False, near_step=1.0)))
+    def draw(case):
+        g, s = case
+        if np.isfinite(g.depth[g.inner]).any():
+            peaks.append(_peak(ao, g, s))
+
+    draw()
+    assert len(peaks) >= DRAWS // 4
+    share = float(np.mean(np.array(peaks) > NON_TRIVIAL))
+    assert share >= MIN_SHARE, (f"{falloff}: {share:.0%} of {len(peaks)} draws have a largest "
+                                f"A above {NON_TRIVIAL:g}")
 
 
 @_seeded
