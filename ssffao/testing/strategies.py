@@ -246,10 +246,13 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
     piece integral, segment / endpoint falloff distance, every skip on/off. Keyword ``fixed`` fields override (a value or a
     strategy), e.g. ``settings(views=2, falloff=st.sampled_from(["linear", "constant"]))``.
 
-    ``far_spacing`` stays below ``4 / pi`` by default: with ``far_spacing * 2 pi / N >= 2``
-    the fast path's reach computation (``_reach_levels``) never terminates for a
-    finite-support falloff (OverflowError); ``tests/property/test_prop_skips.py`` keeps an
-    xfail reproduction. Pass ``far_spacing=...`` to draw outside it.
+    ``far_spacing`` is drawn from ``[0.5, 1.25]`` by default, around its default 1.
+    Wider spacings, where ``far_spacing * 2 pi / N >= 2`` and every LOD level's bin
+    length fits the spacing from the far field's first bin on, are valid: the reach skip
+    caps the level at the levels built, and
+    ``tests/property/test_prop_skips.py::test_wide_far_spacing_with_finite_falloff``
+    checks such a case (finite-support falloff, skip on equals off). Pass
+    ``far_spacing=...`` to draw them here.
     """
     st = _st()
     lo, hi = (math.log10(r) for r in radius_rel)
@@ -283,18 +286,118 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
     return st.fixed_dictionaries(base).map(lambda kw: Settings(**kw))
 
 
-def ao_cases(*, gbuffer_kwargs=None, settings_kwargs=None):
-    """``(gbuffer, settings)`` pairs: a :func:`gbuffers` draw and :func:`settings` with
-    the radius relative to that buffer's :func:`scene_scale`."""
+OCCLUDER_KINDS = ("pit", "box", "step")
+
+OCCLUDED_RADIUS_REL = (0.2, 3.0)
+"""The falloff radius, relative to :func:`scene_scale`, of :func:`occluded_cases`."""
+
+FAR_ONLY_REACH = 4
+"""The largest ``near_radius`` and ``b0`` of a far-only draw of :func:`occluded_cases`: its
+far field starts within ``2 * FAR_ONLY_REACH`` pixels of the receiver."""
+
+
+def with_occluder(gbuffer: GBuffer, *, kinds=OCCLUDER_KINDS):
+    """``gbuffer`` with an occluder of ``kinds`` stamped around one of its finite inner
+    pixels, the pivot:
+
+    * ``pit``: a rectangle around the pivot (half-sizes 2..H/4 and 2..W/4 of the inner
+      size) moved away from the camera: the receivers on its floor face walls on every
+      side;
+    * ``box``: the rectangle moved toward the camera: its surround faces it;
+    * ``step``: a half-plane of any orientation, bounded by a line through the pivot,
+      moved toward the camera.
+
+    Depth there is scaled about the camera by ``1 + k`` (pit) or ``1 - k`` (box, step),
+    ``k`` in ``[0.3, 0.8]``, so a plane stays a plane and sky stays sky. The pivot is at
+    least 2 pixels inside the inner border where there is room (a receiver on the
+    buffer's edge reconstructs its normal from its one neighbour, the occluder, and its
+    hemisphere then lies along the wall) and no farther than the median depth (where a
+    perspective pixel spans no more than at the depth the radius is drawn relative to).
+    The dtype is kept, and explicit normals are reconstructed from the new depth. A
+    buffer without a finite inner pixel is returned as it is."""
+    st = _st()
+
+    @st.composite
+    def build(draw):
+        d = np.asarray(gbuffer.depth, np.float64)
+        rs, cs = gbuffer.inner
+        fin = np.isfinite(d[rs, cs])
+        if not fin.any():
+            return gbuffer
+        inside = np.zeros_like(fin)
+        inside[2:-2, 2:-2] = fin[2:-2, 2:-2]
+        pick = inside if inside.any() else fin
+        near = pick & (d[rs, cs] <= np.median(d[rs, cs][fin]))
+        finite = np.argwhere(near if near.any() else pick)
+        kind = draw(st.sampled_from(tuple(kinds)))
+        r0, c0 = finite[draw(st.integers(0, len(finite) - 1))]
+        r0, c0 = r0 + rs.start, c0 + cs.start
+        ih, iw = gbuffer.inner_shape
+        r, c = np.mgrid[0:d.shape[0], 0:d.shape[1]]
+        if kind == "step":
+            ang = draw(st.floats(0, 2 * np.pi))
+            m = np.cos(ang) * (c - c0) + np.sin(ang) * (r - r0) > 0
+        else:
+            hy = draw(st.integers(2, max(2, ih // 4)))
+            hx = draw(st.integers(2, max(2, iw // 4)))
+            m = (np.abs(r - r0) <= hy) & (np.abs(c - c0) <= hx)
+        k = draw(st.floats(0.3, 0.8))
+        d = np.where(m, d * ((1 + k) if kind == "pit" else (1 - k)), d)
+        out = GBuffer(d.astype(gbuffer.depth.dtype), gbuffer.camera, gbuffer.gx, gbuffer.gy)
+        return with_normals(out) if gbuffer.normals is not None else out
+
+    return build()
+
+
+def occluded_cases(*, gbuffer_kwargs=None, settings_kwargs=None, kinds=OCCLUDER_KINDS):
+    """``(gbuffer, settings)`` pairs that see occlusion: :func:`settings` for a
+    :func:`gbuffers` draw, with the radius in :data:`OCCLUDED_RADIUS_REL` of its
+    :func:`scene_scale` (so that the falloff reaches across several pixels), and the
+    buffer with an occluder of ``kinds`` stamped into it (:func:`with_occluder`). A
+    far-only draw gets a near radius and ``b0`` of at most :data:`FAR_ONLY_REACH`, so that
+    the far field starts next to the walls. ``settings_kwargs`` override all of these
+    (``radius_rel``, ``far_only``, ``near_radius``, ``b0``) and can then draw cases that
+    see nothing."""
     st = _st()
     gk = dict(gbuffer_kwargs or {})
     sk = dict(settings_kwargs or {})
+    sk.setdefault("radius_rel", OCCLUDED_RADIUS_REL)
 
     @st.composite
     def build(draw):
         g = draw(gbuffers(**gk))
-        s = draw(settings(scale=scene_scale(g), **sk))
-        return g, s
+        kw = dict(sk)
+        if "far_only" not in kw:
+            kw["far_only"] = draw(st.booleans())
+            if kw["far_only"]:
+                kw.setdefault("near_radius", st.floats(0.0, float(FAR_ONLY_REACH)))
+                kw.setdefault("b0", st.integers(1, FAR_ONLY_REACH))
+        s = draw(settings(scale=scene_scale(g), **kw))
+        return draw(with_occluder(g, kinds=kinds)), s
+
+    return build()
+
+
+def ao_cases(*, gbuffer_kwargs=None, settings_kwargs=None, occluders=OCCLUDER_KINDS):
+    """``(gbuffer, settings)`` pairs: a :func:`gbuffers` draw and :func:`settings` with
+    the radius relative to that buffer's :func:`scene_scale`.
+
+    So that the examples can fail, each draw is one of :func:`occluded_cases`, with an
+    occluder of ``occluders`` (a pit, a box or a step) stamped into the buffer and the
+    settings drawn to see it. ``occluders=()`` draws the buffer and the settings as
+    :func:`gbuffers` and :func:`settings` alone draw them (where a plane, a faint relief,
+    a tiny radius or a far field past the buffer can give ``A = 0`` everywhere)."""
+    st = _st()
+    gk = dict(gbuffer_kwargs or {})
+    sk = dict(settings_kwargs or {})
+    kinds = tuple(occluders)
+    if kinds:
+        return occluded_cases(gbuffer_kwargs=gk, settings_kwargs=sk, kinds=kinds)
+
+    @st.composite
+    def build(draw):
+        g = draw(gbuffers(**gk))
+        return g, draw(settings(scale=scene_scale(g), **sk))
 
     return build()
 

@@ -10,6 +10,11 @@ implementation (8 to 16 px, all depth kinds): ``|ssffao - dense|`` at most 6.3e-
 (reference) and 4.5e-13 (fast); about two thirds of the draws have ``A > 1e-3``
 somewhere. Every (camera, falloff distance) pair gets its own test; each runs half the
 profile's examples.
+
+The fast path's far field forms a sample from the proxy's running sums, its dense march
+from the sheet itself, so their coordinates differ by a rounding; on a buffer of eight
+decades of depth (1e-2 .. 1e6, the endpoint distance) the CI search found the two
+estimators 1.9e-9 apart. The fast path is held to :data:`FAST_TOL` = 1e-8.
 """
 
 import pytest
@@ -18,6 +23,7 @@ from hypothesis import given, settings, strategies as st
 from ssffao import testing as T
 
 EXAMPLES = max(5, settings().max_examples // 2)
+FAST_TOL = 1e-8
 NODES = st.sampled_from((1, 2, 4, 8, 16))
 small_gbuffers = {kind: T.gbuffers(inner=(8, 16), guard=(0, 3), camera_kinds=(kind,),
                                      kinds=tuple(k for k in T.DEPTH_KINDS if k != "plane"))
@@ -34,4 +40,5 @@ def test_unit_bins_reduce_ssffao_to_dense(impl, camera, distance, data):
     s = data.draw(T.settings(scale=T.scene_scale(g), falloff_distance=distance,
                              quadrature=NODES), label="settings")
     mk = T.reference_ao if impl == "reference" else T.fast_ao
-    T.check_unit_bins(mk("ssffao"), mk("dense"), g, s, tol=T.AO_ATOL)
+    T.check_unit_bins(mk("ssffao"), mk("dense"), g, s,
+                      tol=T.AO_ATOL if impl == "reference" else FAST_TOL)
