@@ -57,8 +57,8 @@ def kernels_cached() -> bool:
 
 def configure() -> None:
     # OpenMP threads that spin while idle steal the cores from everything else on a small
-    # machine (measured: a 32x18 frame took 0.64 s with 2 spinning threads, 0.024 s with
-    # passive waiting, on a loaded 2-core machine); a user's own setting wins.
+    # machine (a tiny frame on a loaded 2-core machine ran over ten times slower with
+    # spinning threads than with passive waiting); a user's own setting wins.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     if os.environ.get("NUMBA_CACHE_DIR"):
         return

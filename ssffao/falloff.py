@@ -48,8 +48,8 @@ FALLOFF_NAMES = tuple(_CODES)
 @intrinsic
 def _exp(typingctx, x):
     """``exp(x)`` through the C library's ``exp`` rather than LLVM's ``llvm.exp``
-    intrinsic, which LLVM may hoist out of a branch and evaluate for every falloff
-    (measured: 3-4% of a frame with the rational falloff)."""
+    intrinsic, which LLVM may hoist out of a branch and evaluate for every falloff, the
+    rational one included (a measurable part of a frame)."""
     sig = types.float64(types.float64)
 
     def codegen(context, builder, signature, args):

@@ -41,9 +41,9 @@ class Settings:
         ``far_spacing * 2 pi r / N``.
     sector_scale : float
         Sector window across lines relative to ``2 pi r / N``; 0 uses the receiver's line
-        alone (no sector averaging). The default 0.25, a quarter of the sector's width,
-        measured more accurate than the full width (1) and the half (0.5) on every
-        benchmark scene and size (docs/accuracy.md, "The sector window's width").
+        alone (no sector averaging). The default is 0.25, a quarter of the sector's
+        width, chosen from the measurements in docs/accuracy.md ("The sector window's
+        width").
     lod_split : float
         With LOD, a coarse far-field bin is sampled as its two halves (and each half in
         turn, down to level 0) where the halves' sector-averaged depths differ by more
@@ -92,9 +92,8 @@ class Settings:
         receivers); with a finite-support falloff, far-field samples, LOD levels and
         proxy steps beyond the support (the march's end is computed once per receiver
         and direction, not tested per sample). None changes the result (to rounding).
-        ``skip_converged`` is accepted and has no effect: its bound stopped 0.3% of the
-        far-field samples of a 720p Sponza frame at a larger cost than it saved, and was
-        removed (docs/performance.md).
+        ``skip_converged`` is accepted and has no effect: its bound cost more than it
+        saved and was removed (the measurement is in docs/performance.md).
     """
 
     directions: int = 16
