@@ -1,11 +1,13 @@
 """The fast path's work skips never change the result.
 
-``skip_sky`` (no proxy steps over sky spans), ``skip_unreachable`` (a finite-support
+``skip_sky`` (no proxy steps over sky spans) and ``skip_unreachable`` (a finite-support
 falloff stops the far field where nothing can be within reach, and the LOD levels and
-sweep segments no sample reaches are not built) and ``skip_converged`` (a march stops
-when no end point ahead can raise the horizon, by a bound from the coarse levels) are
-each a proof that the skipped work cannot change the horizon, so skips on and off must
-agree to rounding: ``1e-12`` absolute here (A is in [0, 1]; measured differences are 0).
+sweep segments no sample reaches are not built) are each a proof that the skipped work
+cannot change the horizon, so skips on and off must agree to rounding: ``1e-12`` absolute
+here (A is in [0, 1]; measured differences are 0). ``skip_converged`` is accepted and
+does nothing; it is switched with the others so that a future bound is tested at once.
+The bounds themselves are held to the reference's slow predicates in
+``test_prop_skip_predicates.py``.
 
 Buffers are drawn with sky and with finite-support falloffs more often than the general
 strategies do, so that the skips actually fire; :func:`test_skips_fire` checks that they
