@@ -53,6 +53,8 @@ name                     value              unit                 float32 port
 ``FOCAL_RANGE``          ``(1e-6, 1e12)``   px                   not measured
 ``ASPECT_LIMIT``         ``1e3``            ratio                not measured
 ``ORTHO_PIXEL_RANGE``    ``1e12``           ratio                not measured
+``DEPTH_EXPONENT_LIMIT`` ``450``            binary exponent      float32: about 60 (squares of
+                                                                 products within its 2^+-126)
 ``UP_PARALLEL``          ``1e-9``           1 (unit vectors)     not measured
 **user falloff tables**
 -----------------------------------------------------------------------------------------------------
@@ -109,6 +111,7 @@ __all__ = [
     "EDGE_EPS",
     "NARROW_INTERVAL", "NARROW_SIN", "K2_NEGLIGIBLE", "LEVEL_RUN_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
     "FOCAL_RANGE", "ASPECT_LIMIT", "ORTHO_PIXEL_RANGE", "UP_PARALLEL",
+    "DEPTH_EXPONENT_LIMIT",
     "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
@@ -189,6 +192,11 @@ ASPECT_LIMIT = 1e3
 #: An orthographic pixel may be at most this many times larger or smaller than the scene's
 #: median depth (beyond it the scene is flat, or a needle, to float64).
 ORTHO_PIXEL_RANGE = 1e12
+
+#: The nearest and farthest finite depths must lie within ``2^DEPTH_EXPONENT_LIMIT`` of the
+#: median (after the scale to a median of about 1): a depth times a ray coordinate (up
+#: to ``1 / FOCAL_RANGE[0]``), squared, then stays inside float64 (``2^+-1022``).
+DEPTH_EXPONENT_LIMIT = 450
 
 #: ``look_at``: an up vector whose cross product with the (unit) viewing direction is
 #: shorter than this is parallel to it, and gives no camera frame.

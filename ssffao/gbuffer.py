@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import validation as V
-from .constants import BENT_NORMAL_MIN, ORTHO_PIXEL_RANGE, TIE_RTOL  # noqa: F401
+from .constants import (BENT_NORMAL_MIN, DEPTH_EXPONENT_LIMIT, ORTHO_PIXEL_RANGE,  # noqa: F401
+                        TIE_RTOL)
 from .camera import Camera, OrthographicCamera, PerspectiveCamera, camera_from_dict
 
 __all__ = ["GBuffer", "load_gbuffer", "save_gbuffer", "normals_from_depth", "validate_depth"]
@@ -316,8 +317,9 @@ def unit_scale(gbuffer: GBuffer, settings):
     falloff function keeps its values at every distance: it is called with the distance
     scaled back (exactly), and its table is the same. An orthographic pixel more than
     :data:`ORTHO_PIXEL_RANGE` times larger or smaller than the median depth is refused,
-    and so is a buffer whose depths span more than float64 can hold at one scale (its
-    nearest or farthest depth would leave float64 at the median's scale)."""
+    and so is a buffer whose depths span more than float64 can hold at one scale: its
+    nearest or farthest depth more than ``2^DEPTH_EXPONENT_LIMIT`` from the median, where
+    their squares and their products with ray coordinates would leave float64."""
     k = scale_exponent(gbuffer.depth)
     cam = gbuffer.camera
     finite = np.isfinite(gbuffer.depth)
@@ -329,14 +331,18 @@ def unit_scale(gbuffer: GBuffer, settings):
             raise ValueError(f"the orthographic pixel size ({max(cam.sx, cam.sy):g}) is "
                              f"{ratio:.3g} times the scene's median depth: at most "
                              f"{ORTHO_PIXEL_RANGE:g} times larger or smaller is supported")
-    if k == 0 or settings.radius is None:
-        return gbuffer, settings
     d = gbuffer.depth[finite]
     lo, hi = float(d.min()), float(d.max())
-    # exponents at the scale 2^-k: below -1074 a depth would be 0, above 1024 inf
-    if not (math.frexp(lo)[1] - k > -1074 and math.frexp(hi)[1] - k <= 1024):
+    # binary exponents at the scale 2^-k, whatever k is (also 0): squares and products of
+    # a depth with a ray coordinate must stay inside float64 (DEPTH_EXPONENT_LIMIT)
+    if not (math.frexp(lo)[1] - k > -DEPTH_EXPONENT_LIMIT
+            and math.frexp(hi)[1] - k <= DEPTH_EXPONENT_LIMIT):
         raise ValueError(f"the depth spans {lo:g} .. {hi:g} (median {np.median(d):g}): "
-                         "more decades than float64 holds at one scale")
+                         "more decades than float64 holds at one scale (the nearest and "
+                         f"farthest depths must lie within 2^+-{DEPTH_EXPONENT_LIMIT} of "
+                         "the median)")
+    if k == 0 or settings.radius is None:
+        return gbuffer, settings
     f = settings.falloff_fn
     if f._func is not None:
         return gbuffer.scaled(-k), settings.replace(falloff=_scaled_user_falloff(f, k),
