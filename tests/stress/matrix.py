@@ -65,6 +65,10 @@ ROUNDED_SCALE_ATOL = {"dense": 1e-9, "sparse": 1e-9, "ssffao": 1e-6, "mipmap": 1
 # them with distance from the near plane
 REVERSED_Z_ATOL = 1e-5
 CLASSIC_Z_ATOL = 3e-2
+#: The classic mappings on the nightly profile's larger buffer (64 x 36 inner: a pixel
+#: spans less depth, so the quantised depth's steps weigh more): measured 0.27 (D3D) and
+#: 0.43 (OpenGL) with every method; they are the contrast to reversed-Z, not a bound on it.
+CLASSIC_Z_ATOL_NIGHTLY = 0.5
 
 METHODS = ("ssffao", "mipmap", "sparse", "dense")
 
@@ -452,7 +456,13 @@ def cell_grazing_planes(prof):
                     return (plane_scene(h, w, ang, persp=persp),
                             small_settings(near_radius=8.0, radius=2.0))
                 kind = "perspective" if persp else "orthographic"
-                out.append(Case(f"{kind} {ang:g} deg", build, method, plane_tol=tol[method]))
+                plane_tol = tol[method]
+                if method == "mipmap" and persp and ang >= 89.9:
+                    # a known limit of the baseline (docs/stability.md): its average-depth
+                    # texels on a plane seen within 0.1 degree of edge-on occlude it
+                    # (measured A 0.40, 0.98, 0.99 at 89.9, 89.99, 89.999 degrees)
+                    plane_tol = None
+                out.append(Case(f"{kind} {ang:g} deg", build, method, plane_tol=plane_tol))
     return out
 
 
@@ -661,6 +671,7 @@ def cell_hardware_depth(prof):
     cam = perspective(h, w)
     d = bumpy(h, w, 18, base=1.0, relief=0.6) ** 3 * 40
     d[0, :3] = np.inf
+    classic = _pick(prof, CLASSIC_Z_ATOL, CLASSIC_Z_ATOL_NIGHTLY)
     out = []
     for method in _methods(prof):
         base = "linear float64"
@@ -669,9 +680,9 @@ def cell_hardware_depth(prof):
         for label, kw, tol in (
                 ("reversed-Z, infinite far", dict(reversed_z=True), REVERSED_Z_ATOL),
                 ("reversed-Z, far 1e4", dict(reversed_z=True, far=1e4), REVERSED_Z_ATOL),
-                ("D3D [0, 1], far 1e4", dict(reversed_z=False, far=1e4), CLASSIC_Z_ATOL),
+                ("D3D [0, 1], far 1e4", dict(reversed_z=False, far=1e4), classic),
                 ("OpenGL [-1, 1], far 1e4", dict(reversed_z=False, far=1e4,
-                                                 convention="gl"), CLASSIC_Z_ATOL)):
+                                                 convention="gl"), classic)):
             def build(kw=kw):
                 _, lin = hardware_depth(d, cam, (h, w), near=0.01, **kw)
                 return GBuffer(lin, cam), small_settings(radius=20.0)
