@@ -46,8 +46,11 @@ half-directions ``alpha_j = 2 pi j / N``.
   (two views), ``proxy{l}_sums (n_lines + 1, nb, 2)``, ``proxy{l}_counts (n_lines + 1,
   nb)``.
 * stage 3: ``integral_near (N, n)``: ``I_j`` after the near field.
-* stage 5: ``integral (N, n)``: ``I_j`` after the far field (the total).
-* stage 6: ``ao_far``, ``ao (H', W')``: ``A_far`` and ``A``.
+* stage 5: ``integral (N, n)``: ``I_j`` after the far field (the total); ``moment (N, n,
+  2)``: the bent normal's occluded moment of each half-slice in its ``(V, t)`` frame
+  (docs/ALGORITHM.md 6.1; optional for a port).
+* stage 6: ``ao_far``, ``ao (H', W')``: ``A_far`` and ``A``; ``bent_normals (H', W', 3)``:
+  the bent normals, view space, sky 0 (optional for a port).
 
 Tolerances (``manifest.json``, per array): receivers, grid, valid flags and counts exact;
 frames and weights ``1e-12``; proxy points, supports and sums ``1e-10`` absolute plus
@@ -181,7 +184,9 @@ def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION)
     from ..reference.dense import start_state
     from ..reference.proxy import build_proxy
     from ..reference.receivers import receivers
-    from ..reference.slices import directions, obscurance, receiver_frame, slice_weights
+    from ..reference.combine import view_moment
+    from ..reference.slices import (bent_normal, directions, obscurance, receiver_frame,
+                                    slice_weights)
     g2, _ = unit_scale(gbuffer, settings)
     if g2 is not gbuffer:
         raise ValueError("golden cases need a median depth in [0.5, 1) (no unit scaling)")
@@ -200,6 +205,8 @@ def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION)
     out["weights"] = slice_weights(cam, rec.u, rec.v, n)
     near = np.zeros((n, len(rec)))
     total = np.zeros((n, len(rec)))
+    moment = np.zeros((n, len(rec), 2))
+    view = np.zeros((n, len(rec), 3))
     for k in range(n // 2):
         proxy = build_proxy(gbuffer, settings, alphas[k])
         if k == orientation:
@@ -211,9 +218,15 @@ def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION)
             near[j] = state.integral
             far_field(gbuffer, rec, j, state, proxy, settings)
             total[j] = state.integral
-    out["integral_near"], out["integral"] = near, total
+            moment[j] = state.moment
+            view[j] = view_moment(gbuffer, rec, alphas[j], state)
+    out["integral_near"], out["integral"], out["moment"] = near, total, moment
     out["ao_far"] = rec.scatter(obscurance(total - near, out["weights"]), gbuffer)
     out["ao"] = rec.scatter(obscurance(total, out["weights"]), gbuffer)
+    bent = np.zeros(gbuffer.inner_shape + (3,))
+    bent[rec.rows - gbuffer.gy, rec.cols - gbuffer.gx] = bent_normal(view, out["weights"],
+                                                                     rec.normal)
+    out["bent_normals"] = bent
     return out
 
 
@@ -246,8 +259,8 @@ def fast_arrays(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTA
     out = {"rec_rows": rec.rows.astype(np.int64), "rec_cols": rec.cols.astype(np.int64),
            "weights": slice_weights(gbuffer.camera, rec.u, rec.v, n)}
     out.update(_proxy_arrays(build_proxy(gbuffer, settings, directions(n)[orientation])))
-    res = ambient_obscurance(gbuffer, settings)
-    out["ao"], out["ao_far"] = res.obscurance, res.far
+    res = ambient_obscurance(gbuffer, settings, bent_normals=True)
+    out["ao"], out["ao_far"], out["bent_normals"] = res.obscurance, res.far, res.bent
     return out
 
 
@@ -274,7 +287,7 @@ def _stage(key):
         return "4 proxy"
     if key == "integral_near":
         return "3 near field"
-    if key == "integral":
+    if key in ("integral", "moment"):
         return "5 far field"
     return "6 combination"
 

@@ -32,7 +32,7 @@ from .slices import (bent_normal, directions, obscurance, slice_axes, slice_weig
                      unoccluded_moment)
 from .sparse import sparse_far_field
 
-__all__ = ["ObscuranceResult", "ambient_obscurance"]
+__all__ = ["ObscuranceResult", "ambient_obscurance", "view_moment"]
 
 
 @dataclass
@@ -51,6 +51,18 @@ class ObscuranceResult:
     @property
     def visibility(self):
         return 1.0 - self.obscurance
+
+
+def view_moment(gbuffer: GBuffer, rec, alpha: float, state) -> np.ndarray:
+    """A half-slice's unoccluded moment for the bent normal, ``(n, 3)`` in view space:
+    the whole hemisphere's (:func:`~ssffao.reference.slices.unoccluded_moment`) minus what
+    the march occluded (``state.moment``), carried from the ``(V, t)`` frame by the slice
+    plane's axes (:func:`~ssffao.reference.slices.slice_axes`)."""
+    net = unoccluded_moment(state.c, state.s) - state.moment
+    e_a, e_b = slice_axes(gbuffer.camera, alpha, rec.u, rec.v)
+    v3 = state.v[:, :1] * e_a + state.v[:, 1:] * e_b
+    t3 = state.t[:, :1] * e_a + state.t[:, 1:] * e_b
+    return net[:, :1] * v3 + net[:, 1:] * t3
 
 
 def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
@@ -72,11 +84,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
 
     def keep_moment(j, state):
         if moments is not None:
-            net = unoccluded_moment(state.c, state.s) - state.moment
-            e_a, e_b = slice_axes(gbuffer.camera, alphas[j], rec.u, rec.v)
-            v3 = state.v[:, :1] * e_a + state.v[:, 1:] * e_b
-            t3 = state.t[:, :1] * e_a + state.t[:, 1:] * e_b
-            moments[j] = net[:, :1] * v3 + net[:, 1:] * t3
+            moments[j] = view_moment(gbuffer, rec, alphas[j], state)
 
     pyramid = depth_pyramid(gbuffer.depth) if method == "mipmap" else None
     for k in range(n // 2):
