@@ -34,16 +34,18 @@ def _pixels(g, a, n, rng):
 
 
 def _check_pixels(g, s, method, n_pixels, seed):
-    """The scalar ``(A, A_far)`` against the vectorised one at ``n_pixels`` pixels; returns
-    the largest A checked."""
-    ref = ambient_obscurance(g, s, method=method)
+    """The scalar ``(A, A_far)`` and bent normal against the vectorised ones at
+    ``n_pixels`` pixels; returns the largest A checked."""
+    ref = ambient_obscurance(g, s, method=method, bent_normals=True)
     proxies = O.proxies_for(g, s) if method == "ssffao" else None
     rng = np.random.default_rng(seed)
     top = 0.0
     for row, col in _pixels(g, ref.obscurance, n_pixels, rng):
-        a, a_far = O.receiver_obscurance(g, s, row=row, col=col, method=method,
-                                         proxies=proxies)
+        a, a_far, bent = O.receiver_obscurance(g, s, row=row, col=col, method=method,
+                                               proxies=proxies, bent_normal=True)
         r, c = row - g.gy, col - g.gx
+        np.testing.assert_allclose(bent, ref.bent[r, c], rtol=0, atol=T.AO_ATOL,
+                                   err_msg=f"bent normal at ({row}, {col})")
         assert abs(a - ref.obscurance[r, c]) <= T.AO_ATOL, (
             f"A at ({row}, {col}): scalar {a!r}, vectorised {ref.obscurance[r, c]!r}")
         assert abs(a_far - ref.far[r, c]) <= T.AO_ATOL, (
@@ -110,6 +112,8 @@ def test_a_sky_pixel_is_no_receiver_and_bad_calls_are_refused():
     r, c = (int(x) for x in sky[0])
     assert O.receiver_obscurance(g, Settings(directions=4), row=r + g.gy,
                                  col=c + g.gx) == (0.0, 0.0)
+    assert O.receiver_obscurance(g, Settings(directions=4), row=r + g.gy, col=c + g.gx,
+                                 bent_normal=True)[2] == (0.0, 0.0, 0.0)
     with pytest.raises(ValueError, match="no scalar form"):
         O.receiver_obscurance(g, Settings(directions=4), row=5, col=5, method="mipmap")
     with pytest.raises(ValueError, match="outside"):

@@ -542,9 +542,12 @@ def far_march(gbuffer: GBuffer, u: float, v: float, j: int, hz: Horizon, proxy,
 
 
 def receiver_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *, row: int,
-                        col: int, method: str = "ssffao", proxies=None):
+                        col: int, method: str = "ssffao", proxies=None,
+                        bent_normal: bool = False):
     """``(A, A_far)`` of the receiver at buffer pixel ``(row, col)``, one half-direction at
-    a time in scalars; the vectorised reference's values at that pixel to rounding.
+    a time in scalars; the vectorised reference's values at that pixel to rounding. With
+    ``bent_normal``, ``(A, A_far, B)``: also the bent normal (a 3-tuple, view space; sky
+    ``(0, 0, 0)``), :func:`_bent_normal`.
 
     ``A = (1/pi) sum_j W_j I_j`` with the slice weights ``W_j``; ``I_j`` is the near
     field's and then the far field's integral along half-direction ``j`` (``method =
@@ -562,7 +565,7 @@ def receiver_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *, r
         raise ValueError(f"pixel ({row}, {col}) is outside the {h}x{w} buffer")
     depth = float(gbuffer.depth[row, col])
     if not math.isfinite(depth):
-        return 0.0, 0.0
+        return (0.0, 0.0, (0.0, 0.0, 0.0)) if bent_normal else (0.0, 0.0)
     normal = gbuffer.view_normals()[row, col]
     q = sheet_param(gbuffer.depth, gbuffer.camera)
     q = np.where(np.isfinite(gbuffer.depth), q, -1.0)
@@ -571,10 +574,11 @@ def receiver_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *, r
     u, v = col + 0.5, row + 0.5
     if method == "ssffao" and proxies is None:
         proxies = [build_proxy(gbuffer, settings, alphas[k]) for k in range(n // 2)]
-    total, far = [], []
+    total, far, ends = [], [], []
     for j in range(n):
         hz = start_horizon(*_frame(gbuffer, alphas[j], u, v, depth, normal),
                            from_receiver=method == "dense" or not settings.far_only)
+        ends.append(hz)
         if method == "dense":
             near_march(gbuffer, q, row, col, alphas[j], hz, settings)
             total.append(hz.integral)
@@ -598,7 +602,39 @@ def receiver_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *, r
             acc += float(wj) * ij
         return min(max(acc / math.pi, 0.0), 1.0)
 
+    if bent_normal:
+        return (obscurance(total), obscurance(far),
+                _bent_normal(gbuffer, u, v, alphas, ends, weights, normal))
     return obscurance(total), obscurance(far)
+
+
+def _bent_normal(gbuffer, u, v, alphas, ends, weights, normal):
+    """The bent normal from the half-slices' final states: per half-slice the whole
+    hemisphere's moment, ``G(u_n) - G((1, 0))`` with ``u_n = (-s, c) / |(c, s)|``, minus
+    the occluded one (``hz.moment``), as ``m_V V_3 + m_t t_3`` in view space
+    (``V_3 = V_a e_a + V_b e_b``, ``t_3`` alike, the slice axes ``e_a = (T^, 0)``,
+    ``e_b = (q_x, q_y, -1) / kappa``); their sum weighted by ``W_j``, normalised (the
+    normal where it is too short: nothing visible). See
+    :func:`ssffao.reference.slices.bent_normal`."""
+    from ..constants import BENT_MOMENT_MIN
+    from .slices import slice_axes
+    acc = [0.0, 0.0, 0.0]
+    for alpha, hz, wj in zip(alphas, ends, weights):
+        nrm = math.hypot(hz.c, hz.s)
+        g_n = _bent_moment((-hz.s / nrm, hz.c / nrm), hz.c, hz.s)
+        g_0 = _bent_moment((1.0, 0.0), hz.c, hz.s)
+        m_v = (g_n[0] - g_0[0]) - hz.moment[0]
+        m_t = (g_n[1] - g_0[1]) - hz.moment[1]
+        e_a, e_b = (tuple(map(float, x)) for x in slice_axes(gbuffer.camera, alpha,
+                                                             np.float64(u), np.float64(v)))
+        for i in range(3):
+            v3 = hz.v[0] * e_a[i] + hz.v[1] * e_b[i]
+            t3 = hz.t[0] * e_a[i] + hz.t[1] * e_b[i]
+            acc[i] += float(wj) * (m_v * v3 + m_t * t3)
+    length = math.sqrt(acc[0] ** 2 + acc[1] ** 2 + acc[2] ** 2)
+    if not length > BENT_MOMENT_MIN * (2 * math.pi / 3):
+        return tuple(map(float, normal))
+    return (acc[0] / length, acc[1] / length, acc[2] / length)
 
 
 def proxies_for(gbuffer: GBuffer, settings: Settings | None = None):
