@@ -112,7 +112,7 @@ def main():
         lines.append(f"| {r['scene']} | {r['noise']} | {r['normal']} | {r['ours16']} | "
                      f"{r['ours32']} | {r['time']} |")
     if scenes:
-        lines += ["", f"The first scene's normals (left) and bent normals (right, ours N=16), "
+        lines += ["", "The first scene's normals (left) and bent normals (right, ours N=16), "
                   "encoded `(n + 1) / 2` (view space: red +x, green +y, blue +z toward the "
                   "camera; sky grey):", "",
                   f"![normals](img/bent_normals/{scenes[0]}-normals.png) "

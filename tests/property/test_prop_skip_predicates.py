@@ -15,7 +15,6 @@ a planted bound must be well short of it to fail: 0.6 times it fails these draws
 import math
 
 import numpy as np
-import pytest
 from hypothesis import given, settings as hsettings, strategies as st
 
 from ssffao import testing as T
