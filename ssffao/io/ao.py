@@ -14,7 +14,7 @@ import numpy as np
 
 from ._common import IMAGE_EXTENSIONS, ext, unsupported
 from .images import read_image, read_npz, write_image
-from .png import check_ao, read_png, write_ao_png, write_png
+from .png import check_ao, read_png, write_ao_png, write_picture_png
 
 __all__ = ["AO_EXTENSIONS", "save_ao", "load_ao", "save_bent_normals"]
 
@@ -139,8 +139,7 @@ def save_bent_normals(path, normals, **opts) -> None:
     if e == ".png":
         if opts:
             raise ValueError(f"{where}: a PNG takes no options, got {', '.join(opts)}")
-        codes = np.round(255 * (np.clip(n, -1, 1) + 1) / 2).astype(np.uint8)
-        write_png(path, codes)
+        write_picture_png(path, (np.clip(n, -1, 1) + 1) / 2)
         return
     if e == ".npz":
         opts.setdefault("key", "bent_normals")
