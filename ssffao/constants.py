@@ -46,6 +46,10 @@ name                     value              unit                 float32 port
 ``LEVEL_RUN_TIE``        ``1e-6``           bins                 not measured (fast path only: any
                                                                  value above the rounding of the
                                                                  closed form gives the same schedule)
+``SPLIT_WINDOW_TIE``     ``1e-9``           relative             not measured (fast path only: the
+                                                                 split-test skip's window bound adds
+                                                                 it to the level-rise distance; any
+                                                                 value above the rule's rounding)
 ``TIE_RTOL``             ``1e-9``           relative             not measured; below ``eps32``
 ``BENT_NORMAL_MIN``      ``1e-12``          1 (unit vectors)     not measured
 **input limits**
@@ -109,7 +113,7 @@ import numpy as np
 __all__ = [
     "HULL_TOL", "GRID_EPS", "CROSSING_RATE_MIN", "EXIT_DISTANCE_MIN", "LATTICE_MERGE", "CLIP_EPS",
     "EDGE_EPS",
-    "NARROW_INTERVAL", "NARROW_SIN", "K2_NEGLIGIBLE", "LEVEL_RUN_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
+    "NARROW_INTERVAL", "NARROW_SIN", "K2_NEGLIGIBLE", "LEVEL_RUN_TIE", "SPLIT_WINDOW_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
     "FOCAL_RANGE", "ASPECT_LIMIT", "ORTHO_PIXEL_RANGE", "UP_PARALLEL",
     "DEPTH_EXPONENT_LIMIT",
     "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
@@ -168,6 +172,11 @@ K2_NEGLIGIBLE = 1e32
 #: Distance (bins) from the closed-form level-rise threshold within which the fast
 #: schedule lets the rule itself decide (the closed form rounds; the rule is exact).
 LEVEL_RUN_TIE = 1e-6
+
+#: The split-test skip's bound on the sector windows of a level
+#: (:func:`ssffao.fast.schedule.split_windows`) takes the level-rise distance this much
+#: (relative) beyond the rule's threshold, so that the rule's rounding at a tie stays inside.
+SPLIT_WINDOW_TIE = 1e-9
 
 #: Normals from depth: a forward and a backward difference within this relative distance
 #: of each other are a ramp, and the central difference is used.

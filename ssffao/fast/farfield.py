@@ -17,7 +17,7 @@ import numba
 import numpy as np
 
 from .config import INLINE, IR_INLINE
-from .memory import load_i64
+from .memory import load_i64, load_u8
 from .proxy import sector_sums
 from .schedule import half_width, level_run
 from .slices import PREV_POINT, PREV_SKIRT, bent_moment, raise_interval
@@ -97,6 +97,9 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
         run = level_run(idx, size, sigma, s_p, mc.ratio) if level + 1 < n_lev else 1 << 62
         k0 = load_i64(px.k0, level)
         nb = load_i64(px.nb, level)
+        # the split test of this level's bins, unless the proxy proves it false
+        test = level > 0 and mc.split > 0.0 and 0 <= line < px.n_lines
+        flags = load_i64(px.off, level) + line * nb
         for j in range(run):
             x = idx * size
             kk = (idx if sigma > 0 else idx - 1) - k0
@@ -106,10 +109,15 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
             ahead = sigma * (x - s_p)                  # the bin's near boundary, ahead
             # the bin, or the leaves of its split at depth jumps in march order: descend
             # to a first child while the bin splits, after a leaf climb while the node
-            # was a second child (odd) and go on to its sibling
+            # was a second child (odd) and go on to its sibling; the bin itself is tested
+            # unless no_split proves the test false for its halves' windows (both at
+            # most half_width of the far half's centre; one line more for its rounding)
             lv, bi = level, idx
+            root = test and (half_width(ahead + 0.75 * size, mc.hw_scale) + 1
+                             >= load_u8(px.no_split, flags + kk))
             while True:
-                while lv > 0 and mc.split > 0.0 and _splits(px, mc, lv, bi, sigma, s_p, line):
+                while lv > 0 and (lv < level or root) and mc.split > 0.0 and _splits(
+                        px, mc, lv, bi, sigma, s_p, line):
                     lv -= 1
                     bi = 2 * bi
                 ahead_b = sigma * (bi * (b0 << lv) - s_p)

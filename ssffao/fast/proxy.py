@@ -27,6 +27,7 @@ from ..settings import Settings
 from .config import IR_INLINE, JIT, PARALLEL
 from .constants import camera_constants
 from .memory import address, load_f64
+from .schedule import split_windows
 from .sheet import sample_sheet, sheet_constants, sheet_param
 from .slices import ray_xy, t_axis_jit
 
@@ -40,6 +41,8 @@ ProxyC = namedtuple("ProxyC", [
     "k0",        # (L,) int64: index of each level's first bin
     "n_lines",   # sweep lines
     "n_levels",  # L
+    "no_split",  # (rows,) uint8, one per row of data: the split test of the bin (level
+                 # >= 1) on that line is false at every window half-width below this
 ])
 
 
@@ -195,6 +198,68 @@ def _running_sums(points, valid, level_off, level_nb, data_off, data):
             data[r, 3] = min(data[r, 3], run) - 1.0
 
 
+@numba.njit(**PARALLEL)
+def _split_flags(points, valid, level_off, level_nb, level_k0, data_off, h_cap, split, flags):
+    """``flags[data_off[L] + i nb[L] + k] = v``: the split test of bin ``k`` of level
+    ``L >= 1`` on line ``i`` (:func:`ssffao.fast.farfield._splits`) is false for every
+    sector window of half-width below ``v`` (``0 <= v <= h_cap[L] + 1 <= 255``).
+
+    The test compares its halves' window means of ``b`` (bins ``2K`` and ``2K + 1`` of level
+    ``L - 1``, ``K`` the bin's absolute index). A window of half-width ``h`` holds only
+    lines with data (it shrinks to them) within ``h`` of line ``i``, so each mean lies in
+    ``[m, M]``: the least and the largest ``b`` of either half over lines ``i - h .. i +
+    h``; and ``max(d_0, d_1) <= M <= split m <= split min(d_0, d_1)`` is no split. The
+    means are read from running sums in float64: each is within ``delta = (2.1 n + 4) u T``
+    of its exact value (``n`` lines, ``u = 2^-53``, ``T`` the sum of ``|b|`` of both halves
+    over all lines; sequential sums round by at most ``1.01 n u T``), so ``h`` counts as
+    proven only if ``M + delta <= split (m - delta) (1 - 4u)`` and ``m > delta``. ``v``
+    is the first ``h`` not proven (the windows grow from 0), at most ``h_cap[L] + 1``:
+    the schedule's largest window at that level (:func:`~ssffao.fast.schedule.split_windows`)."""
+    n_lines = points.shape[0]
+    n_levels = level_off.shape[0]
+    u = 2.0 ** -53
+    first = level_off[1] if n_levels > 1 else points.shape[1]
+    for col in numba.prange(first, points.shape[1]):
+        level = 1
+        while level + 1 < n_levels and level_off[level + 1] <= col:
+            level += 1
+        cap = min(h_cap[level], 254)
+        k = col - level_off[level]
+        nb = level_nb[level]
+        base = data_off[level] + k
+        child = 2 * (k + level_k0[level]) - level_k0[level - 1]
+        lo = np.full(n_lines, np.inf)
+        hi = np.full(n_lines, -np.inf)
+        total = 0.0
+        for c in range(2):
+            kc = child + c
+            if kc < 0 or kc >= level_nb[level - 1]:
+                continue
+            cc = level_off[level - 1] + kc
+            for i in range(n_lines):
+                if valid[i, cc]:
+                    b = points[i, cc, 1]
+                    lo[i] = min(lo[i], b)
+                    hi[i] = max(hi[i], b)
+                    total += abs(b)
+        delta = (2.1 * n_lines + 4.0) * u * total
+        for i in range(n_lines):
+            m = np.inf
+            mx = -np.inf
+            v = 0
+            while v <= cap:
+                if i - v >= 0:
+                    m = min(m, lo[i - v])
+                    mx = max(mx, hi[i - v])
+                if i + v < n_lines:
+                    m = min(m, lo[i + v])
+                    mx = max(mx, hi[i + v])
+                if not (m > delta and mx + delta <= split * (m - delta) * (1.0 - 4.0 * u)):
+                    break
+                v += 1
+            flags[base + i * nb] = v
+
+
 def _level_layout(grid: SweepGrid, b0: int, level_count: int):
     """``(off, nb, k0)`` of each level's bins within a line's flat bin array."""
     k0 = [grid.m0 // b0]
@@ -233,16 +298,27 @@ def build_packed(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: 
                  m_range=None, q=None):
     """``(ProxyC, arrays)``: the proxy of one orientation as the sampling kernel reads it,
     ``levels`` LOD levels (1 without LOD), steps ``m_range = (m_lo, m_hi)`` per line
-    (default: all)."""
+    (default: all). With the split at depth jumps on, ``no_split`` holds per bin the
+    window half-width up to which its split test is proven false (:func:`_split_flags`);
+    without it every entry is 0 (nothing proven)."""
     off, nb, k0, points, valid, _ = _build(gbuffer, settings, grid, levels, m_range, q)
     data_off = np.concatenate([[0], np.cumsum(nb * (grid.n_lines + 1))[:-1]]).astype(np.int64)
     data = np.empty((int((nb * (grid.n_lines + 1)).sum()), 4))
     _running_sums(points, valid, off, nb, data_off, data)
+    flags = np.zeros(data.shape[0], np.uint8)
+    if settings.lod and settings.lod_split > 0 and levels > 1:
+        n = settings.directions
+        h_cap = split_windows(settings.b0, settings.near_radius,
+                              settings.far_spacing * 2 * math.pi / n,
+                              settings.sector_scale * 2 * math.pi / n, levels)
+        h_cap[h_cap < 0] = 254                 # the last level: any window
+        _split_flags(points, valid, off, nb, k0, data_off, h_cap, float(settings.lod_split),
+                     flags)
     nb = np.ascontiguousarray(nb, np.int64)
     k0 = np.ascontiguousarray(k0, np.int64)
     return (ProxyC(address(data, np.float64), address(data_off, np.int64),
                    address(nb, np.int64), address(k0, np.int64), int(grid.n_lines),
-                   int(levels)), (data, data_off, nb, k0))
+                   int(levels), address(flags, np.uint8)), (data, data_off, nb, k0, flags))
 
 
 def build_proxy(gbuffer: GBuffer, settings: Settings, alpha: float, *, max_level=None,

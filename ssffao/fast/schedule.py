@@ -7,11 +7,12 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
-from ..constants import LEVEL_RUN_TIE
+from ..constants import LEVEL_RUN_TIE, SPLIT_WINDOW_TIE
 from .config import IR_INLINE, JIT
 
-__all__ = ["near_end_int", "half_width", "level_run"]
+__all__ = ["near_end_int", "half_width", "level_run", "split_windows"]
 
 
 @numba.njit(**JIT)
@@ -66,3 +67,35 @@ def level_run(idx, size, sigma, s_p, ratio):
         while not _rises(nxt, ratio, (idx + sigma * j) * size, sigma, s_p):
             j += 2
     return j
+
+
+def split_windows(b0: int, near_radius: float, ratio: float, hw_scale: float,
+                  n_levels: int) -> np.ndarray:
+    """For each LOD level ``L``, the largest sector half-width (lines) with which the split
+    test of a bin the schedule takes at level ``L`` reads its two halves; ``-1`` for the
+    last level, whose bins run to the end of the march (no bound).
+
+    The bound follows the schedule (:class:`ssffao.reference.schedule.FarSchedule`).
+    Distances are "ahead" of the receiver, ``sigma (x - s_P)`` for a boundary ``x``. The
+    far field starts at ``x_0`` (:func:`near_end_int`), less than ``r_near + B0`` ahead. At
+    level ``L`` (bins of ``B = B0 2^L``) the level rises at the first boundary of level
+    ``L + 1`` (a multiple of ``2B``) whose distance ``a`` satisfies the rule
+    ``2B <= ratio (a + B)``, that is ``a >= need = 2B (1 / ratio - 1/2)``; if that
+    boundary is before the run's start ``a_L`` the run is empty. So the run ends at a
+    boundary at most ``end_L = max(a_L, need (1 + SPLIT_WINDOW_TIE)) + 2B`` ahead (the factor
+    covers the rule's rounding at a tie), the next level starts there (``a_{L+1} = end_L``; a level
+    that rises twice at once has an empty run and the bound carries over), and a bin taken
+    at level ``L`` has its near boundary at most ``end_L - B`` ahead. The split test reads
+    the bin's halves with the half-widths of their centres (:func:`half_width` at ``a +
+    B/4`` and ``a + 3B/4`` for a bin whose near boundary is ``a`` ahead), below ``end_L``;
+    ``half_width`` is monotone in the distance, and one line is added for its rounding.
+    The reach skip and the buffer's end only stop a march earlier."""
+    out = np.full(n_levels, -1, np.int64)
+    start = float(near_radius) + b0
+    for level in range(n_levels - 1):
+        size = b0 << level
+        need = 2.0 * size * (1.0 / ratio - 0.5)
+        end = max(start, need * (1.0 + SPLIT_WINDOW_TIE)) + 2.0 * size
+        out[level] = half_width(end, hw_scale) + 1
+        start = end
+    return out

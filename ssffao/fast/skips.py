@@ -24,6 +24,12 @@ the receiver's own line (near field, dense, mipmap, sparse), :func:`reach_window
 sector windows of the far field; both are lower bounds on the in-plane angle of every view
 ray ahead, valid for any camera (anisotropic focal lengths included). The proxy levels and
 steps that no bin up to that distance uses are not built (:func:`reach_ranges`).
+
+**Split test** (always on, no setting: it leaves out only tests that are false): the far
+field's test for a split at a depth jump is skipped where the proxy proves it false
+(:func:`ssffao.fast.proxy._split_flags`, with the windows of
+:func:`ssffao.fast.schedule.split_windows`; checked in
+``tests/property/test_prop_split_flags.py``).
 """
 
 from __future__ import annotations
