@@ -328,6 +328,8 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     cols = np.ascontiguousarray(rec.cols, np.int64)
     ds = np.ascontiguousarray(rec.depth, np.float64)
     nrm = np.ascontiguousarray(rec.normal, np.float64)
+    us = np.ascontiguousarray(rec.u, np.float64)       # pixel centres, for the weights
+    vs = np.ascontiguousarray(rec.v, np.float64)
     n_rec = len(rec)
     n = settings.directions
     cam = camera_constants(gbuffer.camera)
@@ -365,7 +367,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     alphas = directions(n)
     for k in range(n // 2):
         t0 = time.perf_counter()
-        _slice_weights(cam, cols + 0.5, rows + 0.5, n, k, weights) if n_rec else None
+        _slice_weights(cam, us, vs, n, k, weights) if n_rec else None
         clock["weights"] += time.perf_counter() - t0
         t0 = time.perf_counter()
         alpha_k = alphas[k]
