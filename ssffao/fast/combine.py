@@ -15,7 +15,8 @@ GPU's. Per sweep orientation ``k``:
 
 Finally ``A = clip(sum / pi, 0, 1)``. The run's ``stats`` count receivers, sky pixels,
 near and far samples, horizon raises (and how many needed more than one quadrature node),
-marches stopped by the reach skip, LOD levels and proxy steps built and skipped, and the
+marches stopped by the reach skip, split tests of coarse bins run and skipped
+(``split_tests``, ``split_tests_skipped``), LOD levels and proxy steps built and skipped, and the
 wall time of each stage (``seconds``).
 """
 
@@ -51,7 +52,7 @@ __all__ = ["ObscuranceResult", "ambient_obscurance"]
 
 _BLOCK = 128
 _STATS = ("near_samples", "far_samples", "near_raises", "far_raises", "near_wide_raises",
-          "far_wide_raises", "stopped_by_reach")
+          "far_wide_raises", "stopped_by_reach", "split_tests", "split_tests_skipped")
 
 
 # the state of one receiver-direction between the phases of a block (a record per receiver)
@@ -149,9 +150,9 @@ def _far(mc, fo, px, dirc, persp, st, c_i, slope, q_first, q_step, s_lo, s_hi, c
             r_win = reach_window(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, c_i, slope,
                                  mc.hw_scale, mc.b0, kmin, kmax)
         x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
-        hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t = far_march(
-            fr, e.hc, e.hs, e.qa, e.qb, e.kind, px, dirc, mc, fo, persp, e.rho0, e.kappa,
-            e.s_p, e.line, x0, r_win)
+        (hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t, tests,
+         skipped) = far_march(fr, e.hc, e.hs, e.qa, e.qb, e.kind, px, dirc, mc, fo, persp,
+                              e.rho0, e.kappa, e.s_p, e.line, x0, r_win)
         e.far = d_int
         e.bv += m_v
         e.bt += m_t
@@ -159,6 +160,8 @@ def _far(mc, fo, px, dirc, persp, st, c_i, slope, q_first, q_step, s_lo, s_hi, c
         counters[3] += raises
         counters[5] += wide
         counters[6] += stop
+        counters[7] += tests
+        counters[8] += skipped
 
 
 @numba.njit(**JIT)

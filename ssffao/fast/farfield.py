@@ -64,10 +64,11 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     the reach skip's distance (:func:`ssffao.fast.skips.reach_window`; ``inf``: off):
     the first bin starting at least this far from the receiver is the last one taken.
 
-    Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop, m_v, m_t)``;
-    ``stop`` is 1 when the reach skip ended the march, else 0; ``m_v, m_t``: the raises'
-    moment for the bent normal (:func:`~ssffao.fast.slices.bent_moment`; with
-    ``mc.bent``, else 0).
+    Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop, m_v, m_t, tests,
+    skipped)``; ``stop`` is 1 when the reach skip ended the march, else 0; ``m_v, m_t``:
+    the raises' moment for the bent normal (:func:`~ssffao.fast.slices.bent_moment`; with
+    ``mc.bent``, else 0); ``tests, skipped``: split tests of the schedule's coarse bins
+    run and skipped (``no_split``).
     """
     pa, pb, va, vb, ta, tb, c, s = fr
     sigma = dirc.sigma
@@ -87,6 +88,8 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     raises = 0
     wide = 0
     stop = 0
+    tests = 0
+    skipped = 0
     # the previous sample as its window sums, divided only when a raise needs it
     lazy = False
     q_a = q_b = 0.0
@@ -115,6 +118,10 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
             lv, bi = level, idx
             root = test and (half_width(ahead + 0.75 * size, mc.hw_scale) + 1
                              >= load_u8(px.no_split, flags + kk))
+            if root:
+                tests += 1
+            elif test:
+                skipped += 1
             while True:
                 while lv > 0 and (lv < level or root) and mc.split > 0.0 and _splits(
                         px, mc, lv, bi, sigma, s_p, line):
@@ -176,4 +183,4 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
             idx >>= 1
     if lazy:
         qa, qb = q_a / q_n, q_b / q_n
-    return hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t
+    return hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t, tests, skipped
