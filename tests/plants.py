@@ -94,5 +94,6 @@ PLANTS = {
     "march_samples uniform start + 1 -> + 2": (
         ((dense, "march_samples", "np.arange(int(np.floor(exact / step)) + 1,",
           "np.arange(int(np.floor(exact / step)) + 2,", 1),),
-        dict(dict.fromkeys(G.CASES, _NEAR), plane=_FAR, pit=None)),
+        # unit_bins' near field (1 px) ends before the uniform samples begin
+        dict(dict.fromkeys(G.CASES, _NEAR), plane=_FAR, pit=None, unit_bins=None)),
 }

@@ -25,8 +25,8 @@ def recorded():
 def test_the_data_is_small_and_complete():
     files = sorted(p.name for p in G.DATA_DIR.iterdir())
     assert files == sorted([f"{c}.npz" for c in CASES] + ["manifest.json"])
-    # (403 kB with the bent normals and their moments, 2026-12-15)
-    assert sum(p.stat().st_size for p in G.DATA_DIR.iterdir()) < 450_000
+    # (650 kB: ten cases with the bent normals and their moments, 2026-12-15)
+    assert sum(p.stat().st_size for p in G.DATA_DIR.iterdir()) < 720_000
     m = G.load_manifest()
     assert set(m["cases"]) == set(CASES)
     for c in CASES:

@@ -20,6 +20,14 @@ pit           perspective, a square pit; far field only (from 1 px), constant fa
               of large radius, endpoint falloff distance, 8 nodes
 boxes         perspective, two boxes on a sloped floor; rational falloff by the
               midpoint rule (4 nodes)
+colonnade     perspective, columns before a far wall over a floor (coarse bins split
+              at the depth jumps); rational falloff in closed form
+ortho_views2  orthographic, two views (tilt 15), a block on a tilted, rippled ground, a
+              sky corner; rational falloff
+unit_bins     perspective, fx / fy = 1.6; unit bins (``B0 = 1``), near radius 1 px,
+              constant falloff of small radius
+grazing       perspective, a floor seen towards its horizon with sky above and a box on
+              it; linear falloff, ``far_spacing`` 1.5
 ============  ===========================================================================
 
 Every case has ``N = 8`` half-directions and stores the proxy of orientation ``k = 3``
@@ -162,8 +170,49 @@ def _boxes():
     return depth, cam, (2, 2), s
 
 
+def _colonnade():
+    cam = PerspectiveCamera(16.0, 16.0, 10.0, 8.0)
+    u, v = _grid((16, 20))
+    depth = np.where(v > 11.0, 0.95 - 0.08 * (v - 11.0), 0.95)    # a far wall, a floor
+    depth = np.where((np.mod(u, 5.0) < 2.0) & (v < 12.5), 0.62, depth)   # columns
+    s = Settings(directions=8, b0=2, near_radius=2.0, falloff="rational", radius=0.4)
+    return depth, cam, (2, 2), s
+
+
+def _ortho_views2():
+    cam = OrthographicCamera(0.05, 0.05, 9.0, 8.0)
+    u, v = _grid((16, 18))
+    depth = 0.8 - 0.015 * u + 0.04 * np.cos(0.9 * v)
+    depth[6:10, 6:10] = 0.6
+    depth[:3, 12:] = np.inf
+    s = Settings(directions=8, b0=2, views=2, view_tilt_deg=15.0, near_radius=2.0,
+                 falloff="rational", radius=0.3)
+    return depth, cam, (1, 1), s
+
+
+def _unit_bins():
+    cam = PerspectiveCamera(24.0, 15.0, 8.0, 7.0)
+    u, v = _grid((14, 16))
+    depth = 0.7 + 0.02 * u
+    depth[4:9, 5:9] = 0.5
+    s = Settings(directions=8, b0=1, near_radius=1.0, falloff="constant", radius=0.3)
+    return depth, cam, (2, 2), s
+
+
+def _grazing():
+    cam = PerspectiveCamera(14.0, 14.0, 8.0, 5.0)
+    u, v = _grid((16, 16))
+    with np.errstate(divide="ignore"):
+        depth = np.where(v > 5.5, 0.3 * 14.0 / np.maximum(v - 5.0, 1e-9), np.inf)  # a floor
+    depth[9:12, 6:9] = depth[11, 7]          # a box standing on it, facing the viewer
+    s = Settings(directions=8, b0=2, near_radius=3.0, falloff="linear", radius=0.5,
+                 far_spacing=1.5)
+    return depth, cam, (2, 2), s
+
+
 CASES = {"plane": _plane, "step": _step, "ortho_bumps": _ortho_bumps, "sky_edge": _sky_edge,
-         "pit": _pit, "boxes": _boxes}
+         "pit": _pit, "boxes": _boxes, "colonnade": _colonnade,
+         "ortho_views2": _ortho_views2, "unit_bins": _unit_bins, "grazing": _grazing}
 
 
 def case_inputs(name: str):
@@ -372,6 +421,14 @@ _DESCRIPTIONS = {
            "distance, 8 nodes",
     "boxes": "perspective, two boxes on a sloped floor; rational falloff by the midpoint "
              "rule (4 nodes)",
+    "colonnade": "perspective, columns before a far wall over a floor (coarse bins split at "
+                 "the depth jumps); rational falloff in closed form",
+    "ortho_views2": "orthographic, two views (tilt 15), a block on tilted rippled ground, a "
+                    "sky corner; rational falloff",
+    "unit_bins": "perspective, fx / fy = 1.6; unit bins (B0 = 1), near radius 1 px, constant "
+                 "falloff of small radius",
+    "grazing": "perspective, a floor towards its horizon with sky above and a box on it; "
+               "linear falloff, far_spacing 1.5",
 }
 
 
