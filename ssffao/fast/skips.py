@@ -114,16 +114,21 @@ def reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, 
 
 
 def level_cap(r_max: float, b0: int, ratio: float, n_levels: int) -> int:
-    """The highest LOD level a bin starting within ``r_max`` pixels of its receiver can
-    have: a level ``l`` is taken at boundary distance ``r`` only if
-    ``B0 2^l <= ratio (r + B0 2^l / 2)`` (the schedule's rule, :func:`_rises`, which
-    grows with ``r``: evaluated at ``r_max`` ahead of a receiver at 0)."""
+    """The highest LOD level the last bin of a march stopped by the reach skip can have.
+    That bin starts at the first boundary at or beyond the reach distance (at most
+    ``r_max``), so less than one bin of the level in use beyond it: at most
+    ``r_max + B0 2^l`` ahead while the march is at level ``l``. A level ``l + 1`` is
+    taken at boundary distance ``r`` only if ``B0 2^(l+1) <= ratio (r + B0 2^l)`` (the
+    schedule's rule, :func:`_rises`, which grows with ``r``), so the rule is evaluated at
+    ``r_max + B0 2^l`` ahead of a receiver at 0. (Evaluated at ``r_max`` alone, the cap
+    could stop the level below the one the last bin takes, and the march then sampled a
+    finer bin there than without the skip.)"""
     level = 0
     while level + 1 < n_levels:
         nxt = b0 << (level + 1)
         # (the rule's Python function: a compiled _rises would be a second signature,
         # with a float distance)
-        if not _rises.py_func(nxt, ratio, r_max, 1, 0.0):
+        if not _rises.py_func(nxt, ratio, r_max + (b0 << level), 1, 0.0):
             break
         level += 1
     return level

@@ -202,8 +202,7 @@ def _unit_bins():
 def _grazing():
     cam = PerspectiveCamera(14.0, 14.0, 8.0, 5.0)
     u, v = _grid((16, 16))
-    with np.errstate(divide="ignore"):
-        depth = np.where(v > 5.5, 0.3 * 14.0 / np.maximum(v - 5.0, 1e-9), np.inf)  # a floor
+    depth = np.where(v > 5.5, 0.3 * 14.0 / np.where(v > 5.5, v - 5.0, 1.0), np.inf)  # a floor
     depth[9:12, 6:9] = depth[11, 7]          # a box standing on it, facing the viewer
     s = Settings(directions=8, b0=2, near_radius=3.0, falloff="linear", radius=0.5,
                  far_spacing=1.5)

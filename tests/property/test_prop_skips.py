@@ -77,6 +77,23 @@ def test_skip_regression_constant_falloff_one_pixel_bins():
                           what=f"{method} fx={fx} skips on vs off")
 
 
+def test_skip_regression_last_bin_above_the_level_cap():
+    """The reach skip's level cap once took the schedule's rule at the reach distance
+    itself, but the march's last bin (the first at or beyond it) starts up to a bin later
+    and can rise a level there: the capped march sampled a finer bin (A 0.070 against 0
+    at pixel (5, 6) of this draw of ``test_skips_exact_at_the_edges_of_their_proofs``:
+    ``B0 = 1``, no near field, N = 4, fx / fy = 0.25, a constant falloff of 0.01)."""
+    depth = np.ones((12, 12), np.float32)
+    depth[:6, :6] = 0.5
+    g = GBuffer(depth, PerspectiveCamera(8.506922729426565, 34.02769091770626, 6.0, 6.0))
+    s = Settings(directions=4, b0=1, sector_scale=0.0, lod_split=0.0, near_radius=0.0,
+                 near_step=0.5, near_exact=False, falloff="constant", radius=0.01,
+                 quadrature=1, piece_integral="midpoint")
+    on = ambient_obscurance(g, s)
+    off = ambient_obscurance(g, s.replace(**{k: False for k in SKIPS}))
+    T.check_close(on.obscurance, off.obscurance, atol=TOL, what="skips on vs off")
+
+
 def _sky_scene():
     """A floor under a sky with a few boxes: half the buffer is sky, the radius is short."""
     h, w = 48, 64
