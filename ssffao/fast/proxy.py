@@ -25,7 +25,7 @@ from ..reference.proxy import (Proxy, ProxyLevel, SweepGrid, n_levels,  # noqa: 
                                sweep_grid)
 from ..settings import Settings
 from .config import IR_INLINE, JIT, PARALLEL
-from .constants import camera_constants
+from .constants import M_SSFFAO, camera_constants, march_constants
 from .memory import address, load_f64
 from .schedule import split_windows
 from .sheet import sample_sheet, sheet_constants, sheet_param
@@ -307,13 +307,10 @@ def build_packed(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: 
     _running_sums(points, valid, off, nb, data_off, data)
     flags = np.zeros(data.shape[0], np.uint8)
     if settings.lod and settings.lod_split > 0 and levels > 1:
-        n = settings.directions
-        h_cap = split_windows(settings.b0, settings.near_radius,
-                              settings.far_spacing * 2 * math.pi / n,
-                              settings.sector_scale * 2 * math.pi / n, levels)
+        mc = march_constants(settings, M_SSFFAO, levels, math.inf, False)
+        h_cap = split_windows(mc.b0, mc.near_radius, mc.ratio, mc.hw_scale, levels)
         h_cap[h_cap < 0] = 254                 # the last level: any window
-        _split_flags(points, valid, off, nb, k0, data_off, h_cap, float(settings.lod_split),
-                     flags)
+        _split_flags(points, valid, off, nb, k0, data_off, h_cap, mc.split, flags)
     nb = np.ascontiguousarray(nb, np.int64)
     k0 = np.ascontiguousarray(k0, np.int64)
     return (ProxyC(address(data, np.float64), address(data_off, np.int64),
