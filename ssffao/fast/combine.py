@@ -41,10 +41,10 @@ from .mipmap import depth_pyramid, empty_pyramid, pack_pyramid, point_far_march
 from .nearfield import near_march
 from .proxy import build_packed, n_levels, sweep_grid
 from .receivers import receivers
-from .schedule import half_width, near_end_int
+from .schedule import near_end_int
 from .sheet import sheet_constants, sheet_param
-from .skips import (kappa_range, level_cap, reach_own, reach_ranges, reach_window,
-                    sky_ranges, window_slope, _receiver_reach)
+from .skips import (level_cap, reach_own, reach_ranges, sky_ranges, window_reach,
+                    window_slope, _receiver_reach)
 from .slices import (PREV_NONE, PREV_POINT, _slice_weights, bent_moment, ray_xy,
                      receiver_frame, start_horizon, t_axis_jit)
 
@@ -143,12 +143,9 @@ def _far(mc, fo, px, dirc, persp, st, c_i, slope, q_first, q_step, s_lo, s_hi, c
         fr = (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s)
         r_win = math.inf
         if mc.reach < math.inf:
-            r_end = (s_hi - e.s_p) if dirc.sigma > 0 else (e.s_p - s_lo)
-            hmax = half_width(r_end + mc.b0, mc.hw_scale) + 1
-            kmin, kmax = kappa_range(q_first, q_step, e.line - hmax, e.line + hmax,
-                                     px.n_lines)
-            r_win = reach_window(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, c_i, slope,
-                                 mc.hw_scale, mc.b0, kmin, kmax)
+            r_win = window_reach(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, c_i, slope,
+                                 mc.hw_scale, mc.b0, e.s_p, dirc.sigma, e.line, px.n_lines,
+                                 q_first, q_step, s_lo, s_hi)
         x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
         (hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t, tests,
          skipped) = far_march(fr, e.hc, e.hs, e.qa, e.qb, e.kind, px, dirc, mc, fo, persp,
@@ -389,8 +386,8 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                 thx, thy, tlen = t_axis_jit(cam, alpha_k)
                 r_win = np.empty(n_rec)
                 _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k,
-                                grid.line0, grid.n_lines, c_i, slope, mc.hw_scale, mc.b0,
-                                reach, q_first, q_step, s_lo, s_hi, line_of, r_win)
+                                grid.n_lines, c_i, slope, mc.hw_scale, mc.b0, reach, q_first,
+                                q_step, s_lo, s_hi, line_of, r_win)
                 r_max = float(r_win.max())
                 if math.isfinite(r_max):
                     top = level_cap(r_max, settings.b0, mc.ratio, levels_all)
@@ -459,7 +456,7 @@ def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
     support there (``inf``: the skip does not apply), receiver pixels ``rows, cols``, and
     per receiver for senses ``+1, -1`` (shape ``(n, 2)``) ``t_reach`` (own line,
     :func:`~ssffao.fast.skips.reach_own`) and ``r_win`` (sector windows,
-    :func:`~ssffao.fast.skips.reach_window`), pixels from the receiver."""
+    :func:`~ssffao.fast.skips.window_reach`), pixels from the receiver."""
     gbuffer, settings = unit_scale(gbuffer, settings)
     rec = receivers(gbuffer)
     f = settings.falloff_fn
@@ -486,9 +483,7 @@ def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
             rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v,
                                              float(rec.depth[i]), *map(float, rec.normal[i]))
             t_reach[i, j] = reach_own(fr, rho0, kappa, tlen, cam.persp, reach)
-            r_end = (s_hi - s_p) if sense > 0 else (s_p - s_lo)
-            hmax = half_width(r_end + mc.b0, mc.hw_scale) + 1
-            kmin, kmax = kappa_range(q_first, q_step, line - hmax, line + hmax, grid.n_lines)
-            r_win[i, j] = reach_window(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope,
-                                       mc.hw_scale, mc.b0, kmin, kmax)
+            r_win[i, j] = window_reach(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope,
+                                       mc.hw_scale, mc.b0, s_p, sense, line, grid.n_lines,
+                                       q_first, q_step, s_lo, s_hi)
     return gbuffer, reach, rec.rows, rec.cols, t_reach, r_win

@@ -177,24 +177,34 @@ def sky_ranges(grid, depth):
     return lo, hi
 
 
+@numba.njit(**JIT)
+def window_reach(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, s_p, sense,
+                 line, n_lines, q_first, q_step, s_lo, s_hi):
+    """:func:`reach_window` of a receiver (slice frame ``fr, rho0, kappa``, along-line
+    coordinate ``s_p``, sweep line ``line``) marching in sense ``sense`` (``+1``: along
+    ``T``, ``-1``: against it), over the ``kappa`` of the lines its sector windows can
+    reach before the grid ends at ``s_lo`` / ``s_hi``: pixels from the receiver."""
+    r_end = (s_hi - s_p) if sense > 0 else (s_p - s_lo)
+    hmax = half_width(r_end + b0, hw_scale) + 1
+    kmin, kmax = kappa_range(q_first, q_step, line - hmax, line + hmax, n_lines)
+    return reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0,
+                        kmin, kmax)
+
+
 @numba.njit(**PARALLEL)
-def _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k, line0, n_lines,
-                    c_i, slope, hw_scale, b0, reach, q_first, q_step, s_lo, s_hi, line_of,
-                    out_r):
-    """Per receiver: the larger reach-window distance of its two senses (``out_r``)."""
+def _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k, n_lines, c_i,
+                    slope, hw_scale, b0, reach, q_first, q_step, s_lo, s_hi, line_of, out_r):
+    """Per receiver: the larger :func:`window_reach` of its two senses (``out_r``)."""
     for i in numba.prange(rows.shape[0]):
         u, v = cols[i] + 0.5, rows[i] + 0.5
+        s_p = u * ca_k + v * sa_k
         best = 0.0
         for sense in (1.0, -1.0):
             rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v, ds[i],
                                              nrm[i, 0], nrm[i, 1], nrm[i, 2])
-            line = line_of[i]
-            s_p = u * ca_k + v * sa_k
-            r_end = (s_hi - s_p) if sense > 0 else (s_p - s_lo)
-            hmax = half_width(r_end + b0, hw_scale) + 1
-            kmin, kmax = kappa_range(q_first, q_step, line - hmax, line + hmax, n_lines)
-            r = reach_window(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope, hw_scale,
-                             b0, kmin, kmax)
+            r = window_reach(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope, hw_scale,
+                             b0, s_p, sense, line_of[i], n_lines, q_first, q_step, s_lo,
+                             s_hi)
             best = max(best, r)
         out_r[i] = best
 
