@@ -61,7 +61,7 @@ PLANTS = {
     "in-plane normal component n_a negated": (
         ((slices, "receiver_frame",
           "n_a = normal[..., 0] * th[0] + normal[..., 1] * th[1]",
-          "n_a = -(normal[..., 0] * th[0] + normal[..., 1] * th[1])", 2),),
+          "n_a = -(normal[..., 0] * th[0] + normal[..., 1] * th[1])", 1),),
         # the pit's normals all face the camera (n_a = 0)
         dict(dict.fromkeys(G.CASES, _SLICES), pit=None)),
     "sin Jacobian dropped": (

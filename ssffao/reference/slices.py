@@ -163,12 +163,26 @@ def line_ray(camera: Camera, alpha: float, line):
     return rho, np.sqrt(1.0 + q * q)
 
 
+def _plane_axes(camera: Camera, alpha: float, u, v):
+    """The pieces of the slice plane's 3-D basis at pixels ``(u, v)``: ``(T^, q_x, q_y,
+    kappa)`` with ``(q_x, q_y) = r - rho T^`` the view ray's component across ``T^`` and
+    ``kappa = sqrt(1 + q_x^2 + q_y^2)``, so that ``e_a = (T^, 0)`` and ``e_b = (q_x, q_y,
+    -1) / kappa``. Orthographic: ``q = 0``, ``kappa = 1`` (``e_b = (0, 0, -1)``)."""
+    th = _t_hat(camera, alpha)
+    if not camera.is_perspective:
+        return th, 0.0, 0.0, 1.0
+    rx, ry = camera.ray_xy(u, v)
+    rho = rx * th[0] + ry * th[1]
+    qx, qy = rx - rho * th[0], ry - rho * th[1]
+    return th, qx, qy, np.sqrt(1.0 + qx * qx + qy * qy)
+
+
 def receiver_frame(camera: Camera, alpha: float, u, v, d, normal):
     """Slice frame of receivers at ``(u, v)`` with depth ``d`` and view-space ``normal``
     ``(..., 3)`` for half-direction ``alpha``.
 
-    The plane's 3-D basis is ``e_a = (T^, 0)`` and ``e_b = (q_x, q_y, -1) / kappa`` with
-    ``(q_x, q_y) = r - rho T^`` (orthographic ``e_b = (0, 0, -1)``), so the normal's
+    The plane's 3-D basis is ``e_a = (T^, 0)`` and ``e_b = (q_x, q_y, -1) / kappa``
+    (:func:`_plane_axes`; the same axes as :func:`slice_axes`), so the normal's
     in-plane components are ``n_a = n . e_a``, ``n_b = n . e_b`` and ``c = n . V``,
     ``s = n . t`` follow in the ``(a, b)`` frame. Normals reach here facing the viewer
     (``c >= 0``: ``GBuffer.view_normals`` bends those that face away; docs/ALGORITHM.md,
@@ -176,22 +190,16 @@ def receiver_frame(camera: Camera, alpha: float, u, v, d, normal):
 
     Returns ``P (…, 2), V (…, 2), t (…, 2), c = n.V, s = n.t``.
     """
-    th = _t_hat(camera, alpha)
+    th, qx, qy, kappa = _plane_axes(camera, alpha, u, v)
     a, b = plane_coords(camera, alpha, u, v, d)
     p = np.stack([a, b], axis=-1)
+    n_a = normal[..., 0] * th[0] + normal[..., 1] * th[1]
     if camera.is_perspective:
         vv = -p / np.linalg.norm(p, axis=-1, keepdims=True)
-        rx, ry = camera.ray_xy(u, v)
-        rho = rx * th[0] + ry * th[1]
-        qx, qy = rx - rho * th[0], ry - rho * th[1]
-        kappa = np.sqrt(1.0 + qx * qx + qy * qy)
-        # 3-D axes of the plane: T^ = (th, 0), e_b = (qx, qy, -1) / kappa
-        n_a = normal[..., 0] * th[0] + normal[..., 1] * th[1]
         n_b = (normal[..., 0] * qx + normal[..., 1] * qy - normal[..., 2]) / kappa
     else:
         vv = np.zeros_like(p)
         vv[..., 1] = -1.0
-        n_a = normal[..., 0] * th[0] + normal[..., 1] * th[1]
         n_b = -normal[..., 2]
     t = np.stack([-vv[..., 1], vv[..., 0]], axis=-1)
     c = n_a * vv[..., 0] + n_b * vv[..., 1]
@@ -672,16 +680,12 @@ def slice_axes(camera: Camera, alpha: float, u, v):
     direction ``alpha`` through pixels ``(u, v)``: ``e_a = (T^, 0)``,
     ``e_b = (q_x, q_y, -1) / kappa`` (orthographic ``(0, 0, -1)``), so that the in-plane
     point ``(a, b)`` is ``a e_a + b e_b`` (see :func:`receiver_frame`)."""
-    th = _t_hat(camera, alpha)
     u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
+    th, qx, qy, kappa = _plane_axes(camera, alpha, u, v)
     e_a = np.zeros(u.shape + (3,))
     e_a[..., 0], e_a[..., 1] = th[0], th[1]
     e_b = np.zeros(u.shape + (3,))
     if camera.is_perspective:
-        rx, ry = camera.ray_xy(u, v)
-        rho = rx * th[0] + ry * th[1]
-        qx, qy = rx - rho * th[0], ry - rho * th[1]
-        kappa = np.sqrt(1.0 + qx * qx + qy * qy)
         e_b[..., 0], e_b[..., 1], e_b[..., 2] = qx / kappa, qy / kappa, -1.0 / kappa
     else:
         e_b[..., 2] = -1.0
