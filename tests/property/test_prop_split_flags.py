@@ -21,6 +21,7 @@ from hypothesis import given, settings as hsettings, strategies as st
 
 from ssffao import testing as T
 from ssffao.camera import PerspectiveCamera
+from ssffao.fast.constants import M_SSFFAO, march_constants
 from ssffao.fast.proxy import build_packed
 from ssffao.gbuffer import GBuffer
 from ssffao.fast.schedule import split_windows
@@ -30,9 +31,9 @@ from ssffao.settings import Settings
 
 
 def _windows(s: Settings, levels: int):
-    n = s.directions
-    return split_windows(s.b0, s.near_radius, s.far_spacing * 2 * math.pi / n,
-                         s.sector_scale * 2 * math.pi / n, levels)
+    """The windows the fast path's proxy uses (as ``build_packed`` computes them)."""
+    mc = march_constants(s, M_SSFFAO, levels, math.inf, False)
+    return split_windows(mc.b0, mc.near_radius, mc.ratio, mc.hw_scale, levels)
 
 
 @given(b0=st.integers(1, 16), near=st.floats(0.0, 40.0), spacing=st.floats(0.25, 8.0),
