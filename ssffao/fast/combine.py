@@ -124,7 +124,7 @@ def _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters):
         hc, hs, qa, qb, kind, d_int, n, raises, wide, reached, m_v, m_t = near_march(
             (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s), e.hc, e.hs, e.qa, e.qb, e.kind,
             sh, rows[i], cols[i], dirc, e.rho0, e.kappa, limit, e.t_reach, mc.endpoint, fo,
-            mc.levels, mc.bent)
+            mc.quad_depth, mc.bent)
         e.hc, e.hs, e.qa, e.qb, e.kind, e.near, e.done = hc, hs, qa, qb, kind, d_int, reached
         e.bv, e.bt = m_v, m_t
         counters[0] += n

@@ -46,7 +46,8 @@ MarchC = namedtuple("MarchC", [
     "hw_scale",     # sector_scale * 2 pi / N: the sector window spans hw_scale * r lines
     "split",        # lod_split: a coarse bin whose halves' depths differ more is split (0: off)
     "near_radius",  # pixels
-    "levels",       # levels of the falloff quadrature (nodes = 2 ** levels); -1: closed form
+    "quad_depth",   # bisections of the falloff quadrature (2 ** quad_depth nodes);
+                    # -1: the closed form
     "endpoint",     # falloff at the sample (True) or at the segment (False)
     "far_only",     # no near field
     "reach",        # the falloff's support when the reach skip is on, else inf
@@ -92,14 +93,14 @@ def march_constants(settings, method_code: int, n_levels: int, reach: float,
     """``MarchC`` of ``settings`` for one method: ``n_levels`` LOD levels in use, ``reach``
     the support of the reach skip (``inf``: off), ``converge`` the convergence skip,
     ``bent`` whether the bent normals are computed."""
-    from .slices import quadrature_levels
+    from .slices import quadrature_depth
     n = settings.directions
     return MarchC(int(method_code), int(settings.b0), int(n_levels),
                   settings.far_spacing * 2 * math.pi / n,
                   settings.sector_scale * 2 * math.pi / n,
                   float(settings.lod_split) if settings.lod else 0.0,
                   float(settings.near_radius),
-                  -1 if settings.closed_form else quadrature_levels(settings.quadrature),
+                  -1 if settings.closed_form else quadrature_depth(settings.quadrature),
                   settings.falloff_distance == "endpoint", bool(settings.far_only),
                   float(reach), bool(converge), bool(bent))
 

@@ -154,7 +154,7 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
                         di, hc, hs, wd, meas = raise_interval(
                             fr, hc, hs, sample_a, sample_b, wa * va + wb * vb,
                             wa * ta + wb * tb, kind, qa, qb, True, ea, eb, persp, mc.endpoint,
-                            fo, mc.levels)
+                            fo, mc.quad_depth)
                         d_int += di
                         if mc.bent and meas > 0.0:
                             gc, gs = bent_moment(c, s, hc0, hs0, hc, hs)

@@ -131,7 +131,7 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
                     hc0, hs0 = hc, hs
                     d_raise, hc, hs, wide_raise, meas = raise_interval(
                         fr, hc, hs, sample_a, sample_b, wv, wt, kind, qa, qb, False, 0.0, 0.0,
-                        persp, mc.endpoint, fo, mc.levels)
+                        persp, mc.endpoint, fo, mc.quad_depth)
                     d_int += d_raise
                     if mc.bent and meas > 0.0:
                         gc, gs = bent_moment(c, s, hc0, hs0, hc, hs)

@@ -43,7 +43,7 @@ def _test_coefficients(fr, hc, hs, rho0, tlen, kappa):
 
 @numba.njit(**IR_INLINE)
 def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit, t_reach,
-               endpoint, fo, levels, bent):
+               endpoint, fo, quad_depth, bent):
     """Dense samples ``t_i < limit`` of ``dirc``'s stencil along the half-direction from
     pixel ``(row, col)``, from the horizon ``(hc, hs)`` and previous sample ``(qa, qb)`` of
     ``kind``; the march takes the first sample at or beyond ``t_reach`` (pixels; the
@@ -148,7 +148,7 @@ def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit,
             hc0, hs0 = hc, hs
             di, hc, hs, wd, meas = near_raise(fr, hc, hs, wa * va + wb * vb, wa * ta + wb * tb,
                                               kind, xa * va + xb * vb, xa * ta + xb * tb,
-                                              sample_a, sample_b, persp, endpoint, fo, levels)
+                                              sample_a, sample_b, persp, endpoint, fo, quad_depth)
             d_int += di
             if bent and meas > 0.0:
                 gc, gs = bent_moment(c, s, hc0, hs0, hc, hs)

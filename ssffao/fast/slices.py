@@ -23,17 +23,17 @@ from ..reference.slices import (CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE, NARROW_SIN, P
 from .config import INLINE, JIT, PARALLEL
 from .memory import load_f64
 
-__all__ = ["directions", "orientation_of", "quadrature_levels", "receiver_frame",
+__all__ = ["directions", "orientation_of", "quadrature_depth", "receiver_frame",
            "start_horizon", "above_horizon", "raise_interval", "slice_weights",
            "PREV_NONE", "PREV_POINT", "PREV_SKIRT"]
 
 
-def quadrature_levels(nodes: int) -> int:
+def quadrature_depth(nodes: int) -> int:
     """Halvings of a composite midpoint rule with ``nodes`` nodes (a power of 2)."""
-    levels = int(nodes).bit_length() - 1
-    if 1 << levels != nodes:
+    depth = int(nodes).bit_length() - 1
+    if 1 << depth != nodes:
         raise ValueError(f"quadrature nodes must be a power of 2, got {nodes}")
-    return levels
+    return depth
 
 
 @numba.njit(**JIT)
@@ -293,7 +293,7 @@ def _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment, inv_r):
 
 @numba.njit(**INLINE)
 def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, len1, fo,
-           inv_r, levels):
+           inv_r, quad_depth):
     """Composite midpoint rule for ``F(D) g`` over the directions from ``u_a`` to ``u_b``
     (unit vectors in the ``(V, t)`` frame, ``(cos, sin)`` of the angle between them
     ``cos_p, sin_p``), ``g = (n . w)(w . t)``.
@@ -303,11 +303,11 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
     takes the nearer end point: ``|x|`` or ``len1 = |x + e|``), otherwise the half-line
     ``x + mu e, mu >= 0`` (a ray that misses it reaches nothing: F = 0).
 
-    The piece of angle ``w`` is cut into ``n = 2**levels`` equal cells (one where it is
+    The piece of angle ``w`` is cut into ``n = 2**quad_depth`` equal cells (one where it is
     narrower than ``NARROW_INTERVAL``); node ``i`` is ``u_a`` rotated by ``(i + 1/2) w / n``
     (the rotation by half a cell from the series of :func:`_sincos_small`, the next ones
     by a cell each). A single node is the bisector ``m = u_a + u_b`` left unnormalised:
-    ``D`` and ``F`` scale with ``|m|^2 = nn``, ``g`` by ``nn``. ``levels = -1`` (the
+    ``D`` and ``F`` scale with ``|m|^2 = nn``, ``g`` by ``nn``. ``quad_depth = -1`` (the
     rational falloff with ``piece_integral="closed_form"``) integrates a wide piece
     exactly instead (:func:`_exact_piece`).
 
@@ -317,24 +317,24 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
     if not (sin_p > 0.0):
         return 0.0, 0.0, 1.0, False
     if cos_p > 0.0 and sin_p < NARROW_SIN:
-        levels = 0
-    elif levels < 0:
+        quad_depth = 0
+    elif quad_depth < 0:
         # the closed form (only asked for with the rational falloff)
         num, den = _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment,
                                 inv_r)
         return num, den, 1.0, True
     d_num = xc * es - xs * ec              # x cross e
-    if levels == 0:
+    if quad_depth == 0:
         oc, os_ = uac + ubc, uas + ubs
         nn = oc * oc + os_ * os_
         rc = rs = 0.0
     else:
-        hc, hs = _sincos_small(w / (2 << levels))     # half a cell
+        hc, hs = _sincos_small(w / (2 << quad_depth))     # half a cell
         rc, rs = hc * hc - hs * hs, 2.0 * hc * hs      # one cell
         oc = uac * hc - uas * hs           # the first node: u_a rotated by w / (2 n)
         os_ = uas * hc + uac * hs
         nn = 1.0
-    n_nodes = 1 << levels
+    n_nodes = 1 << quad_depth
     num = 0.0
     den = 0.0
     for _ in range(n_nodes):
@@ -378,7 +378,7 @@ def bent_moment(c, s, hc, hs, new_hc, new_hs):
 
 
 @numba.njit(**INLINE)
-def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, levels):
+def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, quad_depth):
     """:func:`raise_interval` for a dense (near-field) sample, which needs no clip: one
     piece ``[theta_S, theta_h]`` against the segment from the previous sample (``x``: it
     relative to ``P`` in the ``(V, t)`` frame) or, after a gap, against ``S``'s skirt.
@@ -429,7 +429,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
                 f = _falloff_at(fo, inv_r, d_num, cr, nn)
         return measure * f, new_hc, new_hs, False, measure
     num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc, xs, ec,
-                               es, segment, ln, fo, inv_r, levels)
+                               es, segment, ln, fo, inv_r, quad_depth)
     if den > 0.0:
         return measure * (num / den), new_hc, new_hs, wide, measure
     return measure * falloff_value(fo, ln), new_hc, new_hs, wide, measure
@@ -437,7 +437,7 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, le
 
 @numba.njit(**JIT)
 def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp, endpoint,
-                   fo, levels):
+                   fo, quad_depth):
     """The horizon rises from ``u_h = (hc, hs)`` to the sample ``S = (sa, sb)``
     (``w = S - P`` has components ``wv, wt``): the obscurance of the raised interval.
 
@@ -473,7 +473,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
             da, db = 0.0, 1.0
         num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, wv, wt,
                                    da * va + db * vb, da * ta + db * tb, segment, 0.0, fo,
-                                   inv_r, levels)
+                                   inv_r, quad_depth)
     else:
         q0a, q0b = qa, qb
         split = False                             # a wall piece below the segment piece
@@ -508,7 +508,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                 split = True
         if not split:
             num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, xc,
-                                       xs, wv - xc, wt - xs, segment, ln, fo, inv_r, levels)
+                                       xs, wv - xc, wt - xs, segment, ln, fo, inv_r, quad_depth)
         else:
             e2c, e2s = wall_a * va + wall_b * vb, wall_a * ta + wall_b * tb
             sin1, cos1 = new_hc * m_s - new_hs * m_c, new_hc * m_c + new_hs * m_s
@@ -527,7 +527,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                     u0c, u0s, u1c, u1s, sp, cp, wp = m_c, m_s, hc, hs, sin2, cos2, delta - w1
                     xc_, xs_, ec_, es_, seg = xc, xs, e2c, e2s, False
                 nk, dk, fk, wk = _piece(c, s, u0c, u0s, u1c, u1s, sp, cp, wp, xc_, xs_, ec_,
-                                        es_, seg, ln, fo, inv_r, levels)
+                                        es_, seg, ln, fo, inv_r, quad_depth)
                 wide = wide or wk
                 if piece == 0:
                     n1, d1, f1 = nk, dk, fk
