@@ -96,6 +96,48 @@ peak = hwm()
 print(json.dumps(dict(size=[w, h], import_mb=base, loaded_mb=loaded, peak_mb=peak, first_call_s=dt)))
 """.replace("HWM", VMHWM_MB)
 
+# one frame of ours N=16 on one thread, started when the parent says "go" (each child
+# warms up first, on a quarter of the directions, from the filled kernel cache)
+_SOLO_CHILD = r"""
+import sys, time, json
+import numba
+numba.set_num_threads(1)
+from ssffao.gbuffer import load_gbuffer
+from ssffao.settings import Settings
+from ssffao.fast.combine import ambient_obscurance
+g = load_gbuffer(sys.argv[1]); s = Settings(radius=float(sys.argv[2]), directions=16)
+ambient_obscurance(g, s.replace(directions=4))
+print("ready", flush=True)
+sys.stdin.readline()
+t = time.perf_counter(); ambient_obscurance(g, s); dt = time.perf_counter() - t
+print(json.dumps(dict(seconds=dt)), flush=True)
+"""
+
+
+def _process_ceiling(gpath, radius, n: int) -> dict:
+    """The same frame (ours N=16, one thread) in one process alone, then in ``n``
+    processes at once: the cores' throughput for this very kernel when nothing is shared
+    but the machine (no threads, no common memory). ``ceiling = n alone / together``."""
+    def run(k):
+        procs = [subprocess.Popen([sys.executable, "-c", _SOLO_CHILD, str(gpath), repr(radius)],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+                 for _ in range(k)]
+        for p in procs:
+            if p.stdout.readline().strip() != "ready":
+                raise RuntimeError("a timing child failed before its frame")
+        for p in procs:
+            p.stdin.write("go\n")
+            p.stdin.flush()
+        out = [json.loads(p.communicate()[0].strip().splitlines()[-1])["seconds"] for p in procs]
+        if any(p.returncode for p in procs):
+            raise RuntimeError("a timing child failed")
+        return out
+    alone = run(1)[0]
+    together = run(n)
+    return dict(alone_s=alone, together_s=together,
+                ceiling=n * alone / max(together))
+
+
 @numba.njit(parallel=True)
 def _spin(n):
     out = np.empty(64)
@@ -252,6 +294,10 @@ def main(argv=None):
 
         res["thread_ceiling"] = _thread_ceiling()
         log(f"  trivially parallel kernel: {res['thread_ceiling']:.2f}x on {n_all} threads")
+        if n_all > 1:
+            res["process_ceiling"] = _process_ceiling(gpath, g.radius, n_all)
+            log(f"  {n_all} one-thread processes at once: {res['process_ceiling']}")
+        _save_partial(args.json, res)
 
         # 8. far field alone, skips, falloffs, radius
         base16 = med["ours N=16"]
@@ -392,6 +438,12 @@ def markdown(r) -> str:
     if t1 is not None and tn_key != "1":
         lines.append(f"| ours N=16, 1 thread | {t1:.2f} s |")
         lines.append(f"| ours N=16, {tn_key} threads | {thr[tn_key]:.2f} s ({t1 / thr[tn_key]:.2f}x faster) |")
+        pc = r.get("process_ceiling")
+        if pc:
+            k = len(pc["together_s"])
+            lines.append(f"| ours N=16 on one thread, alone / in {k} processes at once | "
+                         f"{pc['alone_s']:.2f} s / {max(pc['together_s']):.2f} s: the machine's "
+                         f"{k} cores give this kernel {pc['ceiling']:.2f}x one |")
     if "reference_s" in r:
         rw, rh = r.get("reference_size", r["size"])
         lines.append(f"| NumPy reference, ours N=16, at {rw}x{rh} | {r['reference_s']:.0f} s "
@@ -522,8 +574,11 @@ def _more_tables(r) -> list:
         f"| linear no slower than rational | {lin:.2f}x | {_verdict(lin <= 1.03)} |"]
     if t1 is not None and ceiling:
         sp = t1 / tn
+        pc = r.get("process_ceiling")
+        also = (f"; the same frame in one-thread processes at once: {pc['ceiling']:.2f}x"
+                if pc else "")
         lines.append(f"| two threads at least 1.8x one (or the machine's ceiling) | {sp:.2f}x "
-                     f"(trivially parallel kernel: {ceiling:.2f}x) | "
+                     f"(trivially parallel kernel: {ceiling:.2f}x{also}) | "
                      f"{_verdict(sp >= 1.8 or sp >= 0.95 * ceiling)} |")
     rq, r4 = vr("ours N=16 R/4"), vr("ours N=16 4R")
     flat = max(abs(rq - 1), abs(r4 - 1))
