@@ -25,7 +25,6 @@ import argparse
 import json
 import subprocess
 import sys
-import time
 
 _SPIN = r"""
 import math, sys, time
