@@ -214,7 +214,14 @@ def _split_flags(points, valid, level_off, level_nb, level_k0, data_off, h_cap, 
     over all lines; sequential sums round by at most ``1.01 n u T``), so ``h`` counts as
     proven only if ``M + delta <= split (m - delta) (1 - 4u)`` and ``m > delta``. ``v``
     is the first ``h`` not proven (the windows grow from 0), at most ``h_cap[L] + 1``:
-    the schedule's largest window at that level (:func:`~ssffao.fast.schedule.split_windows`)."""
+    the schedule's largest window at that level (:func:`~ssffao.fast.schedule.split_windows`).
+
+    A window that is proven proves every window inside it (``m`` can only grow and ``M``
+    shrink, and every step of the test rounds monotonically), so line ``i + 1`` starts
+    at ``h = v_i - 1``: its windows below that lie inside line ``i``'s proven window of
+    half-width ``v_i - 1``. The least and largest ``b`` of a window come from sparse
+    tables (minima and maxima of ``2^j`` consecutive lines), so a column costs
+    ``O(n log h_cap)`` instead of ``O(n h_cap)``; ``v`` is what the search from 0 finds."""
     n_lines = points.shape[0]
     n_levels = level_off.shape[0]
     u = 2.0 ** -53
@@ -228,8 +235,12 @@ def _split_flags(points, valid, level_off, level_nb, level_k0, data_off, h_cap, 
         nb = level_nb[level]
         base = data_off[level] + k
         child = 2 * (k + level_k0[level]) - level_k0[level - 1]
-        lo = np.full(n_lines, np.inf)
-        hi = np.full(n_lines, -np.inf)
+        # row j of the tables: least / largest b over lines i .. i + 2^j - 1
+        n_tab = 1
+        while (1 << n_tab) <= min(2 * cap + 1, n_lines):
+            n_tab += 1
+        t_lo = np.full((n_tab, n_lines), np.inf)
+        t_hi = np.full((n_tab, n_lines), -np.inf)
         total = 0.0
         for c in range(2):
             kc = child + c
@@ -239,21 +250,26 @@ def _split_flags(points, valid, level_off, level_nb, level_k0, data_off, h_cap, 
             for i in range(n_lines):
                 if valid[i, cc]:
                     b = points[i, cc, 1]
-                    lo[i] = min(lo[i], b)
-                    hi[i] = max(hi[i], b)
+                    t_lo[0, i] = min(t_lo[0, i], b)
+                    t_hi[0, i] = max(t_hi[0, i], b)
                     total += abs(b)
+        for j in range(1, n_tab):
+            half = 1 << (j - 1)
+            for i in range(n_lines - (1 << j) + 1):
+                t_lo[j, i] = min(t_lo[j - 1, i], t_lo[j - 1, i + half])
+                t_hi[j, i] = max(t_hi[j - 1, i], t_hi[j - 1, i + half])
         delta = (2.1 * n_lines + 4.0) * u * total
+        v = 0
         for i in range(n_lines):
-            m = np.inf
-            mx = -np.inf
-            v = 0
+            v = max(v - 1, 0)
             while v <= cap:
-                if i - v >= 0:
-                    m = min(m, lo[i - v])
-                    mx = max(mx, hi[i - v])
-                if i + v < n_lines:
-                    m = min(m, lo[i + v])
-                    mx = max(mx, hi[i + v])
+                a = max(i - v, 0)
+                z = min(i + v, n_lines - 1)
+                j = 0
+                while (2 << j) <= z - a + 1:
+                    j += 1
+                m = min(t_lo[j, a], t_lo[j, z - (1 << j) + 1])
+                mx = max(t_hi[j, a], t_hi[j, z - (1 << j) + 1])
                 if not (m > delta and mx + delta <= split * (m - delta) * (1.0 - 4.0 * u)):
                     break
                 v += 1

@@ -22,7 +22,7 @@ from hypothesis import given, settings as hsettings, strategies as st
 from ssffao import testing as T
 from ssffao.camera import PerspectiveCamera
 from ssffao.fast.constants import M_SSFFAO, march_constants
-from ssffao.fast.proxy import build_packed
+from ssffao.fast.proxy import _build, build_packed
 from ssffao.gbuffer import GBuffer
 from ssffao.fast.schedule import split_windows
 from ssffao.reference.proxy import build_proxy, n_levels, sector_average, sweep_grid
@@ -97,6 +97,59 @@ def test_no_split_entries_only_prove_false_tests(g, alpha, b0, split, scale):
     # the skip fires on these draws (a bound that proves nothing would pass the loop)
     if g.depth[np.isfinite(g.depth)].size > 0.9 * g.depth.size and levels > 2:
         assert proven > 0
+
+
+def _search_from_zero(points, valid, off, nb, k0, nl, lv, k, cap, split):
+    """The docstring's definition of ``no_split``, searched from ``h = 0`` for every line
+    (the kernel starts each line where the previous one stopped and reads sparse tables)."""
+    u = 2.0 ** -53
+    lo, hi = np.full(nl, np.inf), np.full(nl, -np.inf)
+    total = 0.0
+    child = 2 * (k + k0[lv]) - k0[lv - 1]
+    for c in (0, 1):
+        kc = child + c
+        if 0 <= kc < nb[lv - 1]:
+            col = off[lv - 1] + kc
+            for i in range(nl):
+                if valid[i, col]:
+                    b = points[i, col, 1]
+                    lo[i], hi[i] = min(lo[i], b), max(hi[i], b)
+                    total += abs(b)
+    delta = (2.1 * nl + 4.0) * u * total
+    out = np.empty(nl, np.int64)
+    for i in range(nl):
+        v = 0
+        while v <= cap:
+            w = slice(max(i - v, 0), min(i + v, nl - 1) + 1)
+            m, mx = lo[w].min(), hi[w].max()
+            if not (m > delta and mx + delta <= split * (m - delta) * (1.0 - 4.0 * u)):
+                break
+            v += 1
+        out[i] = v
+    return out
+
+
+@hsettings(max_examples=20)
+@given(g=T.gbuffers(inner=(10, 40), guard=(0, 4)), alpha=st.floats(0.0, math.pi,
+                                                                    exclude_max=True),
+       b0=st.integers(1, 4), split=st.floats(1.01, 2.0), scale=st.floats(0.05, 2.0))
+def test_no_split_is_the_search_from_zero(g, alpha, b0, split, scale):
+    """Exactness: each entry is the first half-width whose window is not proven, as a
+    search from 0 finds it (a kernel that proves too little passes the soundness test
+    above and only loses skips; this catches it)."""
+    s = Settings(b0=b0, lod_split=split, sector_scale=scale, directions=8)
+    levels = n_levels(g.shape, b0)
+    grid = sweep_grid(g.shape, alpha)
+    _, (data, data_off, nb, k0, flags) = build_packed(g, s, grid, levels)
+    off, nb_, k0_, points, valid, _ = _build(g, s, grid, levels, None)
+    nl = grid.n_lines
+    h_cap = _windows(s, levels)
+    for lv in range(1, levels):
+        cap = 254 if h_cap[lv] < 0 else min(int(h_cap[lv]), 254)
+        v = flags[data_off[lv]:data_off[lv] + nb[lv] * (nl + 1)].reshape(nl + 1, nb[lv])[:-1]
+        for k in range(nb[lv]):
+            want = _search_from_zero(points, valid, off, nb_, k0_, nl, lv, k, cap, split)
+            np.testing.assert_array_equal(v[:, k], want, err_msg=f"level {lv}, bin {k}")
 
 
 def _entries(g, s, lv):
