@@ -266,31 +266,22 @@ def _add_bent(cam, dirc, st, rows, cols, order, lo, weights, out_bent):
         out_bent[i, 2] += w * (b_c * ebz)
 
 
-@numba.njit(**PARALLEL)
+@numba.njit(**JIT)
 def _line_order(sin_k, cos_k, rows, cols, line0, n_lines, order, line_of):
-    """Receivers sorted by sweep line (counting sort, stable: raster order within a line),
-    in parallel over chunks of receivers: each chunk counts its receivers per line, the
-    chunks' slots follow one another within each line, and each chunk fills its own."""
+    """Receivers sorted by sweep line (counting sort, stable: raster order within a line)."""
     n = rows.shape[0]
-    n_chunks = 8
-    counts = np.zeros((n_chunks, n_lines), np.int64)
-    for chunk in numba.prange(n_chunks):
-        for i in range(chunk * n // n_chunks, (chunk + 1) * n // n_chunks):
-            u, v = cols[i] + 0.5, rows[i] + 0.5
-            line = int(math.floor(-u * sin_k + v * cos_k)) - line0
-            line_of[i] = line
-            counts[chunk, line] += 1
-    first = 0                               # each (line, chunk)'s first slot
+    counts = np.zeros(n_lines + 1, np.int64)
+    for i in range(n):
+        u, v = cols[i] + 0.5, rows[i] + 0.5
+        line = int(math.floor(-u * sin_k + v * cos_k)) - line0
+        line_of[i] = line
+        counts[line + 1] += 1
     for line in range(n_lines):
-        for chunk in range(n_chunks):
-            c = counts[chunk, line]
-            counts[chunk, line] = first
-            first += c
-    for chunk in numba.prange(n_chunks):
-        for i in range(chunk * n // n_chunks, (chunk + 1) * n // n_chunks):
-            line = line_of[i]
-            order[counts[chunk, line]] = i
-            counts[chunk, line] += 1
+        counts[line + 1] += counts[line]
+    for i in range(n):
+        line = line_of[i]
+        order[counts[line]] = i
+        counts[line] += 1
 
 
 def _line_q(camera, alpha, grid):
