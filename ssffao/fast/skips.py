@@ -134,44 +134,36 @@ def level_cap(r_max: float, b0: int, ratio: float, n_levels: int) -> int:
     return level
 
 
-@numba.njit(**PARALLEL)
+@numba.njit(**JIT)
 def _sky_ranges(finite, ca, sa, line0, n_lines, m0, m_end, lo, hi):
     h, w = finite.shape
-    n_chunks = min(h, 8)                 # row chunks, each with its own line ranges
-    c_lo = np.empty((n_chunks, n_lines), np.int64)
-    c_hi = np.empty((n_chunks, n_lines), np.int64)
-    for chunk in numba.prange(n_chunks):
-        for i in range(n_lines):
-            c_lo[chunk, i] = m_end
-            c_hi[chunk, i] = m0
-        for r in range(chunk * h // n_chunks, (chunk + 1) * h // n_chunks):
-            for c in range(w):
-                if not finite[r, c]:
-                    continue
-                u, v = c + 0.5, r + 0.5
-                s = u * ca + v * sa
-                li = -u * sa + v * ca
-                base = int(math.floor(li)) - line0
-                m = int(math.floor(s))
-                for off in range(-1, 2):
-                    line = base + off
-                    if 0 <= line < n_lines:
-                        if m - 1 < c_lo[chunk, line]:
-                            c_lo[chunk, line] = m - 1
-                        if m + 2 > c_hi[chunk, line]:
-                            c_hi[chunk, line] = m + 2
-    for i in numba.prange(n_lines):
-        a, b = m_end, m0
-        for chunk in range(n_chunks):
-            a = min(a, c_lo[chunk, i])
-            b = max(b, c_hi[chunk, i])
-        a = max(a, m0)
-        b = min(b, m_end)
-        if a >= b:
-            a = 0
-            b = 0
-        lo[i] = a
-        hi[i] = b
+    for i in range(n_lines):
+        lo[i] = m_end
+        hi[i] = m0
+    for r in range(h):
+        for c in range(w):
+            if not finite[r, c]:
+                continue
+            u, v = c + 0.5, r + 0.5
+            s = u * ca + v * sa
+            li = -u * sa + v * ca
+            base = int(math.floor(li)) - line0
+            m = int(math.floor(s))
+            for off in range(-1, 2):
+                line = base + off
+                if 0 <= line < n_lines:
+                    if m - 1 < lo[line]:
+                        lo[line] = m - 1
+                    if m + 2 > hi[line]:
+                        hi[line] = m + 2
+    for i in range(n_lines):
+        if lo[i] < m0:
+            lo[i] = m0
+        if hi[i] > m_end:
+            hi[i] = m_end
+        if lo[i] >= hi[i]:
+            lo[i] = 0
+            hi[i] = 0
 
 
 def sky_ranges(grid, depth):
