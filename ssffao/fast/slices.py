@@ -378,7 +378,8 @@ def bent_moment(c, s, hc, hs, new_hc, new_hs):
 
 
 @numba.njit(**INLINE)
-def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, quad_depth):
+def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sample_a, sample_b, persp, endpoint, fo,
+               quad_depth):
     """:func:`raise_interval` for a dense (near-field) sample, which needs no clip: one
     piece ``[theta_S, theta_h]`` against the segment from the previous sample (``x``: it
     relative to ``P`` in the ``(V, t)`` frame) or, after a gap, against ``S``'s skirt.
@@ -401,7 +402,8 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, qu
     else:
         xc, xs = wv, wt
         if persp:
-            ec, es = sa * va + sb * vb, sa * ta + sb * tb      # the view ray behind S
+            # the view ray behind S
+            ec, es = sample_a * va + sample_b * vb, sample_a * ta + sample_b * tb
         else:
             ec, es = vb, tb
     if cos_d > 0.0 and sin_d < NARROW_SIN:
@@ -436,9 +438,9 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sa, sb, persp, endpoint, fo, qu
 
 
 @numba.njit(**JIT)
-def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp, endpoint,
-                   fo, quad_depth):
-    """The horizon rises from ``u_h = (hc, hs)`` to the sample ``S = (sa, sb)``
+def raise_interval(fr, hc, hs, sample_a, sample_b, wv, wt, kind, qa, qb, clip, ea, eb, persp,
+                   endpoint, fo, quad_depth):
+    """The horizon rises from ``u_h = (hc, hs)`` to the sample ``S = (sample_a, sample_b)``
     (``w = S - P`` has components ``wv, wt``): the obscurance of the raised interval.
 
     ``kind, (qa, qb)``: the previous sample; ``clip``: ``S`` stands for a proxy bin whose
@@ -468,7 +470,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
     if kind == PREV_SKIRT:
         # after a gap: rays hit S's skirt, the view ray behind S
         if persp:
-            da, db = sa, sb                        # a direction: its length cancels
+            da, db = sample_a, sample_b                        # a direction: its length cancels
         else:
             da, db = 0.0, 1.0
         num, den, _, wide = _piece(c, s, new_hc, new_hs, hc, hs, sin_d, cos_d, delta, wv, wt,
@@ -480,7 +482,7 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
         m_c, m_s = hc, hs
         wall_a, wall_b = 0.0, 1.0
         if clip:
-            e0, e1 = sa - q0a, sb - q0b
+            e0, e1 = sample_a - q0a, sample_b - q0b
             if persp:
                 lam = -(q0a * eb - q0b * ea) / (e0 * eb - e1 * ea)
                 wall_a, wall_b = ea, eb            # a direction: its length cancels
@@ -490,10 +492,10 @@ def raise_interval(fr, hc, hs, sa, sb, wv, wt, kind, qa, qb, clip, ea, eb, persp
                 # unless S is on the ray (the bin's first sample): lam is then 1 but for
                 # rounding (tested only for a clip that lam would take)
                 if persp:
-                    off = abs(sa * eb - sb * ea) > EDGE_EPS * math.sqrt(
-                        (sa * sa + sb * sb) * (ea * ea + eb * eb))
+                    off = abs(sample_a * eb - sample_b * ea) > EDGE_EPS * math.sqrt(
+                        (sample_a * sample_a + sample_b * sample_b) * (ea * ea + eb * eb))
                 else:
-                    off = abs(sa - ea) > EDGE_EPS * (abs(sa) + abs(ea))
+                    off = abs(sample_a - ea) > EDGE_EPS * (abs(sample_a) + abs(ea))
                 if off:
                     q0a, q0b = q0a + lam * e0, q0b + lam * e1
         xa, xb = q0a - pa, q0b - pb
