@@ -1,11 +1,11 @@
 """The speed-up against an earlier commit, measured by alternation: A B B A.
 
-    python benchmarks/baseline_ab.py G.npz RADIUS BASE_TREE [--into docs/performance.json]
+    python benchmarks/baseline_ab.py G.npz RADIUS BASE_TREE [--rounds 2] [--into docs/performance.json]
 
 Each run is a fresh child process (kernels cached, warmed up by one call) of either the
 earlier commit's tree (a git worktree) or this one, ours N=16 full and far-only, in the
-order base, now, now, base, so that a machine that drifts during the run biases neither
-side. The children are those of ``performance.py --baseline`` (``benchmarks/_baseline.py``).
+order base, now, now, base (``--rounds`` times), so that a machine that drifts during the
+run biases neither side. The children are those of ``performance.py --baseline`` (``benchmarks/_baseline.py``).
 ``--into`` adds the result to the performance benchmark's JSON (then
 ``python benchmarks/performance.py --rewrite`` renders it)."""
 
@@ -31,6 +31,8 @@ def main(argv=None):
     ap.add_argument("base_tree", help="a git worktree of the commit to compare against")
     ap.add_argument("--into", default=None,
                     help="the performance JSON to add the result to (baseline_alternating)")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="how many times to run the order base, now, now, base")
     ap.add_argument("--base-cache", default=None,
                     help="kernel cache of the base tree (default BASE_TREE/.numba-cache)")
     args = ap.parse_args(argv)
@@ -39,7 +41,7 @@ def main(argv=None):
               "now": None}
     trees = {"base": base, "now": ROOT}
     res = {"base": [], "now": []}
-    for name in ORDER:
+    for name in ORDER * max(1, args.rounds):
         out = time_tree(trees[name], args.gbuffer, args.radius, CASES, cache_dir=caches[name])
         row = {"module": out["module"]}
         row.update((k, v["runs_s"][0]) for k, v in out["cases"].items())

@@ -513,15 +513,20 @@ def _more_tables(r) -> list:
             "",
             "Measured by `benchmarks/baseline_ab.py` after the run above, each run a fresh "
             "process with cached kernels; the ratio is of the sums, so a drift of the "
-            "machine during the four runs biases neither side.",
+            "machine during the runs biases neither side; the last column is the spread of "
+            "the ratios of a base run and the now run beside it.",
             "",
-            "| configuration | starting commit s | now s | speed-up |",
-            "|---|---|---|---|",
+            "| configuration | starting commit s | now s | speed-up | adjacent pairs |",
+            "|---|---|---|---|---|",
         ]
         for k in ("ours N=16", "ours N=16 far-only"):
             b_, n_ = [x[k] for x in ab["base"]], [x[k] for x in ab["now"]]
+            # the runs in time order are base, now, now, base, ...: pair each base run with
+            # the now run beside it (the machine's drift between pairs shows as their spread)
+            pairs = [b_[i] / n_[i] for i in range(min(len(b_), len(n_)))]
             lines.append(f"| {k} | " + ", ".join(f"{x:.2f}" for x in b_) + " | "
-                         + ", ".join(f"{x:.2f}" for x in n_) + f" | {sum(b_) / sum(n_):.2f}x |")
+                         + ", ".join(f"{x:.2f}" for x in n_) + f" | {sum(b_) / sum(n_):.2f}x | "
+                         f"{min(pairs):.2f}-{max(pairs):.2f}x |")
         lines.append("")
     if var:
         lines += ["## Variants (ours N=16 unless named; two runs, each beside a run of ours N=16)", "",
