@@ -1,11 +1,13 @@
 """The speed-up against an earlier commit, measured by alternation: A B B A.
 
-    python benchmarks/baseline_ab.py G.npz RADIUS BASE_TREE [--rounds 2] [--into docs/performance.json]
+    python benchmarks/baseline_ab.py G.npz RADIUS BASE_TREE [--rounds 2] \
+        [--into docs/performance.json]
 
 Each run is a fresh child process (kernels cached, warmed up by one call) of either the
 earlier commit's tree (a git worktree) or this one, ours N=16 full and far-only, in the
 order base, now, now, base (``--rounds`` times), so that a machine that drifts during the
-run biases neither side. The children are those of ``performance.py --baseline`` (``benchmarks/_baseline.py``).
+run biases neither side. The children are those of ``performance.py --baseline``
+(``benchmarks/_baseline.py``).
 ``--into`` adds the result to the performance benchmark's JSON (then
 ``python benchmarks/performance.py --rewrite`` renders it)."""
 
