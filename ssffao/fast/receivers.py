@@ -20,7 +20,7 @@ from ..constants import BENT_NORMAL_MIN
 from ..gbuffer import GBuffer
 from ..reference.receivers import Receivers
 from ..reference.receivers import receivers as reference_receivers
-from .config import PARALLEL
+from .config import JIT, PARALLEL
 
 __all__ = ["Receivers", "receivers", "packed"]
 
@@ -65,13 +65,15 @@ def _receiver_normals(normals, rows, cols, persp, ax, ay, cx, cy, out, bad):
         out[i, 2] = z
 
 
-@numba.njit(**PARALLEL)
+@numba.njit(**JIT)
 def _bad_normals(depth, normals):
     """How many pixels of finite depth (guard band included, as the reference checks)
-    have a normal that is not finite or is zero."""
+    have a normal that is not finite or is zero. Serial on purpose: the check is a small
+    part of setup, and a parallel loop costs several times more to compile
+    (docs/performance.md, "Cold compile")."""
     h, w = depth.shape
     count = 0
-    for r in numba.prange(h):
+    for r in range(h):
         for c in range(w):
             if math.isfinite(depth[r, c]):
                 x, y, z = normals[r, c, 0], normals[r, c, 1], normals[r, c, 2]
