@@ -16,7 +16,8 @@ On separate, unshared cores every row takes the time of ``none``. A slower row s
 which resource the cores share; a frame slowed by a neighbour that only computes
 square roots points at shared execution units (two hardware threads of one core) or a
 clock that drops with load, not at memory. The two-thread speed-up of the fast path can
-be no better than ``2 none / frame``.
+be no better than ``2 none / frame`` measured at the same time (on a shared virtual
+machine it changes with the host's load).
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ import argparse
 import json
 import subprocess
 import sys
+import tempfile
+from pathlib import Path
 
 _SPIN = r"""
 import math, sys, time
@@ -62,16 +65,17 @@ while time.time() - t < float(sys.argv[1]):
     walk(buf, 1_000_000)
 """
 
+# one frame of ours N=16 on one thread of the G-buffer file argv[1] (radius argv[2]),
+# started when the parent says "go"; it warms up first on a quarter of the directions
 _FRAME = r"""
 import json, sys, time
 import numba
 numba.set_num_threads(1)
-from ssffao.evaluation import scene_gbuffer
 from ssffao.fast.combine import ambient_obscurance
+from ssffao.gbuffer import load_gbuffer
 from ssffao.settings import Settings
-w, h = (int(x) for x in sys.argv[2].split("x"))
-g = scene_gbuffer(sys.argv[1], size=(w, h))
-s = Settings(radius=g.radius, directions=16)
+g = load_gbuffer(sys.argv[1])
+s = Settings(radius=float(sys.argv[2]), directions=16)
 ambient_obscurance(g, s.replace(directions=4))
 print("ready", flush=True)
 sys.stdin.readline()
@@ -88,9 +92,12 @@ def _start(code, *args):
     return p
 
 
-def _frame_beside(scene, size, neighbour, seconds):
-    """Seconds of one frame (its own process) with ``neighbour`` running."""
-    frames = [_start(_FRAME, scene, size) for _ in range(2 if neighbour == "frame" else 1)]
+def frames_at_once(gpath, radius: float, k: int = 1, neighbour: str = "none",
+                   seconds: float = 120.0) -> list:
+    """Seconds of one frame (ours N=16, one thread) in each of ``k`` processes started
+    together, with ``neighbour`` (``"none"``, ``"spin"``, ``"memory"``) running beside
+    them; ``performance.py`` uses it for its two-core ceiling."""
+    frames = [_start(_FRAME, gpath, repr(float(radius))) for _ in range(k)]
     other = None
     if neighbour in ("spin", "memory"):
         other = _start(_SPIN if neighbour == "spin" else _MEMORY, seconds)
@@ -101,22 +108,32 @@ def _frame_beside(scene, size, neighbour, seconds):
     if other is not None:
         other.kill()
         other.wait()
-    return max(out)
+    if any(p.returncode for p in frames):
+        raise RuntimeError("a timing child failed")
+    return out
 
 
 def main(argv=None):
-    from ssffao.evaluation import scene_names
+    from ssffao.evaluation import scene_gbuffer, scene_names
+    from ssffao.gbuffer import save_gbuffer
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scene", default=None)
     ap.add_argument("--size", default="640x360")
     ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args(argv)
     scene = args.scene or ("sponza" if "sponza" in scene_names() else "courtyard")
+    w, h = (int(x) for x in args.size.split("x"))
+    g = scene_gbuffer(scene, size=(w, h))
     rows = {k: [] for k in ("none", "spin", "memory", "frame")}
-    for _ in range(args.rounds):
-        for k in rows:
-            rows[k].append(_frame_beside(scene, args.size, k, seconds=120))
-            print(k, f"{rows[k][-1]:.2f} s", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        gpath = Path(tmp) / "g.npz"
+        save_gbuffer(gpath, g)
+        for _ in range(args.rounds):
+            for k in rows:
+                t = (max(frames_at_once(gpath, g.radius, 2)) if k == "frame"
+                     else frames_at_once(gpath, g.radius, 1, k)[0])
+                rows[k].append(t)
+                print(k, f"{t:.2f} s", flush=True)
     best = {k: min(v) for k, v in rows.items()}
     print(f"{scene} {args.size}, ours N=16, one thread; fastest of {args.rounds} rounds:")
     for k, v in best.items():

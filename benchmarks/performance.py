@@ -49,6 +49,7 @@ from ssffao.gbuffer import save_gbuffer
 from ssffao.settings import Settings
 
 from _baseline import VMHWM_MB, Case, commit_of, time_tree  # benchmarks/, the script's folder
+from core_sharing import frames_at_once  # the same folder
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -96,46 +97,14 @@ peak = hwm()
 print(json.dumps(dict(size=[w, h], import_mb=base, loaded_mb=loaded, peak_mb=peak, first_call_s=dt)))
 """.replace("HWM", VMHWM_MB)
 
-# one frame of ours N=16 on one thread, started when the parent says "go" (each child
-# warms up first, on a quarter of the directions, from the filled kernel cache)
-_SOLO_CHILD = r"""
-import sys, time, json
-import numba
-numba.set_num_threads(1)
-from ssffao.gbuffer import load_gbuffer
-from ssffao.settings import Settings
-from ssffao.fast.combine import ambient_obscurance
-g = load_gbuffer(sys.argv[1]); s = Settings(radius=float(sys.argv[2]), directions=16)
-ambient_obscurance(g, s.replace(directions=4))
-print("ready", flush=True)
-sys.stdin.readline()
-t = time.perf_counter(); ambient_obscurance(g, s); dt = time.perf_counter() - t
-print(json.dumps(dict(seconds=dt)), flush=True)
-"""
-
-
 def _process_ceiling(gpath, radius, n: int) -> dict:
     """The same frame (ours N=16, one thread) in one process alone, then in ``n``
-    processes at once: the cores' throughput for this very kernel when nothing is shared
-    but the machine (no threads, no common memory). ``ceiling = n alone / together``."""
-    def run(k):
-        procs = [subprocess.Popen([sys.executable, "-c", _SOLO_CHILD, str(gpath), repr(radius)],
-                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-                 for _ in range(k)]
-        for p in procs:
-            if p.stdout.readline().strip() != "ready":
-                raise RuntimeError("a timing child failed before its frame")
-        for p in procs:
-            p.stdin.write("go\n")
-            p.stdin.flush()
-        out = [json.loads(p.communicate()[0].strip().splitlines()[-1])["seconds"] for p in procs]
-        if any(p.returncode for p in procs):
-            raise RuntimeError("a timing child failed")
-        return out
-    alone = run(1)[0]
-    together = run(n)
-    return dict(alone_s=alone, together_s=together,
-                ceiling=n * alone / max(together))
+    processes at once (:func:`core_sharing.frames_at_once`): the cores' throughput for
+    this very kernel when nothing is shared but the machine (no threads, no common
+    memory). ``ceiling = n alone / together``."""
+    alone = frames_at_once(gpath, radius, 1)[0]
+    together = frames_at_once(gpath, radius, n)
+    return dict(alone_s=alone, together_s=together, ceiling=n * alone / max(together))
 
 
 @numba.njit(parallel=True)
