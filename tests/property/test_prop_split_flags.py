@@ -140,15 +140,15 @@ def test_no_split_is_the_search_from_zero(g, alpha, b0, split, scale):
     s = Settings(b0=b0, lod_split=split, sector_scale=scale, directions=8)
     levels = n_levels(g.shape, b0)
     grid = sweep_grid(g.shape, alpha)
-    _, (data, data_off, nb, k0, flags) = build_packed(g, s, grid, levels)
-    off, nb_, k0_, points, valid, _ = _build(g, s, grid, levels, None)
+    _, (_, data_off, nb, k0, flags) = build_packed(g, s, grid, levels)
+    off, _, _, points, valid, _ = _build(g, s, grid, levels, None)    # the same layout
     nl = grid.n_lines
     h_cap = _windows(s, levels)
     for lv in range(1, levels):
         cap = 254 if h_cap[lv] < 0 else min(int(h_cap[lv]), 254)
         v = flags[data_off[lv]:data_off[lv] + nb[lv] * (nl + 1)].reshape(nl + 1, nb[lv])[:-1]
         for k in range(nb[lv]):
-            want = _search_from_zero(points, valid, off, nb_, k0_, nl, lv, k, cap, split)
+            want = _search_from_zero(points, valid, off, nb, k0, nl, lv, k, cap, split)
             np.testing.assert_array_equal(v[:, k], want, err_msg=f"level {lv}, bin {k}")
 
 
