@@ -47,7 +47,7 @@ def plant(monkeypatch, owner, name, old, new, count=1):
         monkeypatch.setattr(m, name, planted)
 
 
-_NEAR, _FAR, _SLICES = "3 near field", "5 far field", "2 slices"
+_NEAR, _FAR, _SLICES = "3 near field", "5a far-field samples", "2 slices"
 
 # Each bug: the edits that plant it (owner, name, old, new, count) and, per golden case,
 # the first stage the check names (None: that case does not see the bug).

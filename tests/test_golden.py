@@ -25,8 +25,9 @@ def recorded():
 def test_the_data_is_small_and_complete():
     files = sorted(p.name for p in G.DATA_DIR.iterdir())
     assert files == sorted([f"{c}.npz" for c in CASES] + ["manifest.json"])
-    # (650 kB: ten cases with the bent normals and their moments, 2026-12-15)
-    assert sum(p.stat().st_size for p in G.DATA_DIR.iterdir()) < 720_000
+    # (874 kB: ten cases with the bent normals, their moments and the far field's
+    # per-sample arrays, 2026-12-24)
+    assert sum(p.stat().st_size for p in G.DATA_DIR.iterdir()) < 950_000
     m = G.load_manifest()
     assert set(m["cases"]) == set(CASES)
     for c in CASES:
@@ -215,3 +216,65 @@ def test_a_planted_porting_bug_is_named_at_its_first_stage(bug, exported, tmp_pa
     order = list(G.load_manifest(exported)["cases"])
     assert _PROBLEM.match(lines[0].strip())[1] == min(caught, key=order.index)
 
+
+
+# -- the far field's per-sample arrays ----------------------------------------------------
+
+@pytest.mark.parametrize("case", ["colonnade", "sky_edge", "ortho_views2", "unit_bins"])
+def test_the_scalar_receiver_takes_the_golden_samples(case):
+    """The per-receiver form a port translates (``reference.one_receiver``) takes the
+    stored far-field samples one by one: the same count, level, bin, window validity,
+    sample point and running integral, for a spread of receivers and every direction."""
+    from ssffao.reference import one_receiver as O
+    g, s = G.stored_inputs(case)
+    exp = G.load(case)
+    proxies = O.proxies_for(g, s)
+    starts = np.r_[0, np.cumsum(exp["far_count"].ravel())]
+    n_rec = exp["far_count"].shape[1]
+    for i in np.linspace(0, n_rec - 1, 6).round().astype(int):
+        trace = {}
+        O.receiver_obscurance(g, s, row=int(exp["rec_rows"][i]), col=int(exp["rec_cols"][i]),
+                              proxies=proxies, trace=trace)
+        for j in range(s.directions):
+            got = trace.get(j, [])
+            lo = starts[j * n_rec + i]
+            assert len(got) == exp["far_count"][j, i], (j, i)
+            for t, (lev, k, sample, ok, integral) in enumerate(got):
+                assert (lev, k, ok) == (exp["far_level"][lo + t], exp["far_bin"][lo + t],
+                                        exp["far_valid"][lo + t]), (j, i, t)
+                if ok:
+                    np.testing.assert_allclose(sample, exp["far_point"][lo + t], atol=1e-12)
+                assert abs(integral - exp["far_integral"][lo + t]) < 1e-12, (j, i, t)
+
+
+def test_the_samples_have_every_kind():
+    """The stored samples include coarse levels, negative bins, windows without data and
+    split bins (a sample of a level below its neighbours'), so a port's schedule is tested
+    beyond level 0."""
+    levels, negative, empty, split = set(), 0, 0, 0
+    for c in CASES:
+        a = G.load(c)
+        levels |= set(a["far_level"].tolist())
+        negative += int((a["far_bin"] < 0).sum())
+        empty += int((~a["far_valid"]).sum())
+        lv = a["far_level"]
+        split += int(((lv[1:-1] < lv[:-2]) & (lv[1:-1] < lv[2:])).sum())
+    assert max(levels) >= 3 and negative > 0 and empty > 0 and split > 0, (
+        levels, negative, empty, split)
+
+
+def test_a_wrong_sample_is_named_by_direction_receiver_and_rank(recorded):
+    a = recorded["colonnade"]
+    j, i = 5, 40
+    t0 = int(np.r_[0, np.cumsum(a["far_count"].ravel())][j * a["far_count"].shape[1] + i])
+    bad = _perturbed(a, "far_bin", (t0 + 2,), 1)
+    bad = _perturbed(bad, "integral", (j, i), 1e-3)
+    problems = G.check_arrays("colonnade", bad)
+    assert "stage '5a far-field samples', array 'far_bin'" in problems[0]
+    assert (f"(half-direction j={j}, receiver {i} at row {int(a['rec_rows'][i])}, "
+            f"col {int(a['rec_cols'][i])}, its far-field sample 2)") in problems[0]
+    assert "'5 far field'" in problems[1]
+    short = dict(a, far_count=a["far_count"].copy())
+    short["far_count"][j, i] -= 1
+    assert "array 'far_count'" in G.check_arrays("colonnade", short)[0]
+    assert f"first at index ({j}, {i})" in G.check_arrays("colonnade", short)[0]

@@ -54,6 +54,15 @@ half-directions ``alpha_j = 2 pi j / N``.
   (two views), ``proxy{l}_sums (n_lines + 1, nb, 2)``, ``proxy{l}_counts (n_lines + 1,
   nb)``.
 * stage 3: ``integral_near (N, n)``: ``I_j`` after the near field.
+* stage 5a: the far field's samples. ``far_count (N, n)`` int64: how many samples
+  receiver ``i`` takes along ``j``; then, flat (``m = far_count.sum()``; half-direction
+  by half-direction, receivers in order, each receiver's samples in march order, split
+  leaves included): ``far_level (m,)``, ``far_bin (m,)`` int64 (the absolute bin index),
+  ``far_valid (m,)`` bool (the sector window had data), ``far_point (m, 2)`` (the sample
+  as the horizon sees it: ``a`` mirrored for ``sigma = -1``; compared where valid),
+  ``far_integral (m,)`` (``I_j`` after the sample). A problem in them is located by
+  half-direction, receiver pixel and rank; where ``far_count`` differs the flat arrays
+  are not compared.
 * stage 5: ``integral (N, n)``: ``I_j`` after the far field (the total); ``moment (N, n,
   2)``: the bent normal's occluded moment of each half-slice in its ``(V, t)`` frame
   (docs/ALGORITHM.md 6.1; optional for a port).
@@ -61,8 +70,8 @@ half-directions ``alpha_j = 2 pi j / N``.
   the bent normals, view space, sky 0 (optional for a port).
 
 Tolerances (``manifest.json``, per array): receivers, grid, valid flags and counts exact;
-frames and weights ``1e-12``; proxy points, supports and sums ``1e-10`` absolute plus
-``1e-10`` relative; integrals and AO ``1e-9`` (``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``,
+frames and weights ``1e-12``; proxy points, supports, sums and far-field sample points
+``1e-10`` absolute plus ``1e-10`` relative; integrals and AO ``1e-9`` (``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``,
 ``AO_ATOL`` of :mod:`ssffao.constants`). They are for a float64 port; a float32 port must
 measure and state its own (docs/ALGORITHM.md; what is known is in the constants' table).
 
@@ -74,7 +83,8 @@ The port writes any of these arrays, under the same names and shapes, to
     python -m ssffao.porting.golden --check PORT_DIR
 
 or calls :func:`check_port` (or :func:`check_arrays` with a dict). Stages are compared in
-pipeline order (receivers, slices, proxy, near field, far field, combination); the report
+pipeline order (receivers, slices, proxy, near field, far-field samples, far field,
+combination); the report
 names, for the first array out of tolerance, its case, stage and array, the first index
 that differs and both values, and the command exits with status 1. ``--list`` prints the
 cases; ``--write`` regenerates the data from the reference (deterministic).
@@ -255,6 +265,7 @@ def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION)
     total = np.zeros((n, len(rec)))
     moment = np.zeros((n, len(rec), 2))
     view = np.zeros((n, len(rec), 3))
+    traces = [None] * n
     for k in range(n // 2):
         proxy = build_proxy(gbuffer, settings, alphas[k])
         if k == orientation:
@@ -264,17 +275,47 @@ def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION)
             if not settings.far_only:
                 near_field(gbuffer, rec, j, state, settings)
             near[j] = state.integral
-            far_field(gbuffer, rec, j, state, proxy, settings)
+            traces[j] = []
+            far_field(gbuffer, rec, j, state, proxy, settings, trace=traces[j])
             total[j] = state.integral
             moment[j] = state.moment
             view[j] = view_moment(gbuffer, rec, alphas[j], state)
     out["integral_near"], out["integral"], out["moment"] = near, total, moment
+    out.update(_sample_arrays(traces, len(rec)))
     out["ao_far"] = rec.scatter(obscurance(total - near, out["weights"]), gbuffer)
     out["ao"] = rec.scatter(obscurance(total, out["weights"]), gbuffer)
     bent = np.zeros(gbuffer.inner_shape + (3,))
     bent[rec.rows - gbuffer.gy, rec.cols - gbuffer.gx] = bent_normal(view, out["weights"],
                                                                      rec.normal)
     out["bent_normals"] = bent
+    return out
+
+
+def _sample_arrays(traces, n_rec: int) -> dict:
+    """The far field's samples, flat: half-direction by half-direction, receiver by
+    receiver (the order of ``rec_rows``), each receiver's samples in march order;
+    ``far_count[j, i]`` of them for receiver ``i`` along ``j`` (from
+    :func:`~ssffao.reference.farfield.far_field`'s ``trace``)."""
+    count = np.zeros((len(traces), n_rec), np.int64)
+    cols = {"far_level": [], "far_bin": [], "far_valid": [], "far_point": [],
+            "far_integral": []}
+    for j, events in enumerate(traces):
+        if not events:
+            continue
+        who = np.concatenate([e[0] for e in events])
+        # a stable sort by receiver keeps each receiver's samples in march order
+        order = np.argsort(who, kind="stable")
+        count[j] = np.bincount(who, minlength=n_rec)
+        for key, pos in (("far_level", 1), ("far_bin", 2), ("far_point", 3), ("far_valid", 4),
+                         ("far_integral", 5)):
+            cols[key].append(np.concatenate([e[pos] for e in events])[order])
+    out = {"far_count": count}
+    shapes = {"far_point": (0, 2)}
+    dtypes = {"far_level": np.int64, "far_bin": np.int64, "far_valid": bool}
+    for key, parts in cols.items():
+        dt = dtypes.get(key, np.float64)
+        out[key] = (np.concatenate(parts).astype(dt) if parts
+                    else np.zeros(shapes.get(key, (0,)), dt))
     return out
 
 
@@ -315,8 +356,11 @@ def fast_arrays(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTA
 # -- tolerances and stage order ---------------------------------------------------------
 
 def _tolerance(key):
-    if key.startswith(("rec_", "grid", "proxy_k0")) or key.endswith(("_valid", "_counts")):
+    if key.startswith(("rec_", "grid", "proxy_k0")) or key.endswith(("_valid", "_counts")) or (
+            key in ("far_count", "far_level", "far_bin")):
         return {"atol": 0.0, "rtol": 0.0}
+    if key == "far_point":
+        return {"atol": GOLDEN_PROXY_TOL, "rtol": GOLDEN_PROXY_TOL}
     if key.startswith(("frame_", "weights")):
         return {"atol": GOLDEN_FRAME_ATOL, "rtol": 0.0}
     if key.startswith("proxy"):
@@ -335,18 +379,21 @@ def _stage(key):
         return "4 proxy"
     if key == "integral_near":
         return "3 near field"
+    if key.startswith("far_"):
+        return "5a far-field samples"
     if key in ("integral", "moment"):
         return "5 far field"
     return "6 combination"
 
 
-_STAGE_ORDER = ("1 receivers", "2 slices", "4 proxy", "3 near field", "5 far field",
-                "6 combination")
+_STAGE_ORDER = ("1 receivers", "2 slices", "4 proxy", "3 near field",
+                "5a far-field samples", "5 far field", "6 combination")
 
 
 def _ordered(keys):
     """Keys in pipeline order (within the proxy: level by level, valid flags first)."""
     kind = {"valid": 0, "points": 1, "support": 2, "sums": 3, "counts": 4}
+    samples = ("far_count", "far_level", "far_bin", "far_valid", "far_point", "far_integral")
 
     def rank(k):
         st = _STAGE_ORDER.index(_stage(k))
@@ -355,6 +402,8 @@ def _ordered(keys):
             return (st, 2, int(lv), kind[what])
         if k in ("grid", "proxy_k0"):
             return (st, 1, 0, 0)
+        if k in samples:
+            return (st, 0, 0, samples.index(k))
         return (st, 0, 0, sorted(keys).index(k))
     return sorted((k for k in keys if _stage(k) != "0 input"), key=rank)
 
@@ -503,16 +552,38 @@ def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None) -> li
         problems.append(f"case {case!r}: unknown arrays {unknown} (known: see manifest.json)")
     if "ao" not in arrays:
         problems.append(f"case {case!r}: array 'ao' is required")
+    counts_differ = False
     for key in _ordered(exp):
-        if key not in arrays:
+        if key not in arrays or (counts_differ and key in _SAMPLE_KEYS):
             continue
         mask = None
         if key.startswith("proxy") and key.endswith(("_points", "_support")):
             mask = exp[key.rsplit("_", 1)[0] + "_valid"][..., None]
+        if key == "far_point":
+            mask = exp["far_valid"][:, None]
         msg = _compare_one(case, key, arrays[key], exp[key], _tolerance(key), mask)
+        if msg and key == "far_count":
+            # the flat per-sample arrays cannot be aligned: they are not compared
+            counts_differ = True
+            msg += " (the other per-sample arrays are not compared)"
+        elif msg and key in _SAMPLE_KEYS and "first at index" in msg:
+            msg += _sample_location(exp, int(msg.split("first at index (")[1].split(",")[0]))
         if msg:
             problems.append(msg)
     return problems
+
+
+_SAMPLE_KEYS = ("far_count", "far_level", "far_bin", "far_valid", "far_point", "far_integral")
+
+
+def _sample_location(exp, t: int) -> str:
+    """Where flat far-field sample ``t`` belongs: its half-direction, receiver and rank."""
+    ends = np.cumsum(exp["far_count"].ravel())
+    flat = int(np.searchsorted(ends, t, side="right"))
+    j, i = divmod(flat, exp["far_count"].shape[1])
+    rank = t - (int(ends[flat - 1]) if flat else 0)
+    return (f" (half-direction j={j}, receiver {i} at row {int(exp['rec_rows'][i])}, "
+            f"col {int(exp['rec_cols'][i])}, its far-field sample {rank})")
 
 
 def check_port(port_dir, *, data_dir=None, cases=None) -> list:

@@ -115,8 +115,14 @@ def split_bins(proxy: Proxy, line, level, k, s_p, sigma: int, settings: Settings
 
 
 def far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonState, proxy: Proxy,
-              settings: Settings) -> HorizonState:
-    """Sample the proxy of ``j``'s orientation from every receiver (``state`` in place)."""
+              settings: Settings, trace: list | None = None) -> HorizonState:
+    """Sample the proxy of ``j``'s orientation from every receiver (``state`` in place).
+
+    ``trace``, if a list, receives one tuple per sampled leaf rank of each schedule step,
+    in march order: ``(receivers, level, k, sample, ok, integral)`` -- the indices of the
+    receivers that took a sample, the leaf's level and (absolute) bin index, the sample
+    as the horizon saw it (mirrored for ``sigma = -1``), whether its window had data, and
+    each receiver's integral after it (the golden vectors' per-sample arrays)."""
     _, sigma = orientation_of(j, settings.directions)
     grid = proxy.grid
     s_p, i_p = grid.coords(rec.u, rec.v)
@@ -150,4 +156,8 @@ def far_field(gbuffer: GBuffer, rec: Receivers, j: int, state: HorizonState, pro
                            active=sched.active & has,
                            near_edge=footprint_edge(gbuffer, rec, grid, s_p, sigma, s_c,
                                                     size))
+            if trace is not None:
+                took = np.nonzero(sched.active & has)[0]
+                trace.append((took, lev[took], kt[took], sample[took], ok[took],
+                              state.integral[took].copy()))
     return state

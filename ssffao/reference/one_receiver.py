@@ -490,7 +490,7 @@ def split_leaves(proxy, line: int, level: int, k: int, s_p: float, sigma: int,
 
 
 def far_march(gbuffer: GBuffer, u: float, v: float, j: int, hz: Horizon, proxy,
-              settings: Settings) -> None:
+              settings: Settings, trace: list | None = None) -> None:
     """Sample the proxy of half-direction ``j``'s orientation from the receiver at screen
     point ``(u, v)`` (in place): :func:`ssffao.reference.farfield.far_field` for one
     receiver.
@@ -500,7 +500,9 @@ def far_march(gbuffer: GBuffer, u: float, v: float, j: int, hz: Horizon, proxy,
     level's bins are no wider than ``far_spacing`` times the sector's width at their
     distance; it stops at the first bin past the end of its level. Each bin's leaves
     (:func:`split_leaves`) are sampled (:func:`bin_sample`), mirrored ``a -> -a`` for
-    ``sigma = -1``, and raise the horizon with their near-edge view ray."""
+    ``sigma = -1``, and raise the horizon with their near-edge view ray. ``trace``, if a
+    list, receives ``(level, k, sample, ok, integral)`` for each sample, in march order
+    (the golden vectors' per-sample arrays ``far_*``)."""
     _, sigma = orientation_of(j, settings.directions)
     grid = proxy.grid
     s_p, i_p = (float(x) for x in grid.coords(u, v))
@@ -539,11 +541,13 @@ def far_march(gbuffer: GBuffer, u: float, v: float, j: int, hz: Horizon, proxy,
             raise_interval(hz, sample, ok, settings.falloff_fn, perspective=persp,
                            nodes=settings.quadrature, closed_form=settings.closed_form,
                            mode=settings.falloff_distance, near_edge=edge)
+            if trace is not None:
+                trace.append((lev, kt, sample, ok, hz.integral))
 
 
 def receiver_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *, row: int,
                         col: int, method: str = "ssffao", proxies=None,
-                        bent_normal: bool = False):
+                        bent_normal: bool = False, trace: dict | None = None):
     """``(A, A_far)`` of the receiver at buffer pixel ``(row, col)``, one half-direction at
     a time in scalars; the vectorised reference's values at that pixel to rounding. With
     ``bent_normal``, ``(A, A_far, B)``: also the bent normal (a 3-tuple, view space; sky
@@ -554,7 +558,8 @@ def receiver_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *, r
     "ssffao"``), or the dense march to the buffer's edge (``"dense"``). A sky pixel is no
     receiver: ``(0, 0)``. ``proxies`` (one per orientation, from
     :func:`~ssffao.reference.proxy.build_proxy` on the unit-scaled buffer) may be passed in
-    to share them between receivers; see :func:`proxies_for`."""
+    to share them between receivers; see :func:`proxies_for`. ``trace``, if a dict, gets
+    for each half-direction ``j`` the list of its far-field samples (:func:`far_march`)."""
     settings = settings or Settings()
     if method not in SCALAR_METHODS:
         raise ValueError(f"method {method!r} has no scalar form; choose one of "
@@ -591,7 +596,8 @@ def receiver_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *, r
                         - s_p)
             near_march(gbuffer, q, row, col, alphas[j], hz, settings, limit)
         near = hz.integral
-        far_march(gbuffer, u, v, j, hz, proxies[k], settings)
+        far_march(gbuffer, u, v, j, hz, proxies[k], settings,
+                  None if trace is None else trace.setdefault(j, []))
         total.append(hz.integral)
         far.append(hz.integral - near)
     weights = slice_weights(gbuffer.camera, np.float64(u), np.float64(v), n)
