@@ -92,8 +92,8 @@ class Settings:
         receivers); with a finite-support falloff, far-field samples, LOD levels and
         proxy steps beyond the support (the march's end is computed once per receiver
         and direction, not tested per sample). None changes the result (to rounding).
-        ``skip_converged`` is accepted and has no effect: its bound cost more than it
-        saved and was removed (the measurement is in docs/performance.md).
+        ``skip_converged`` is accepted and has no effect (a convergence bound cost more
+        than it saved; docs/performance.md); it stays so that saved settings load.
     """
 
     directions: int = 16

@@ -73,7 +73,7 @@ def test_object_space_needs_a_mesh(tmp_path):
     assert r.exit_code == 1 and "needs mesh inputs" in r.output
     r = run_cli("scene:courtyard", "--out", tmp_path / "out", "--rays", 4)
     assert r.exit_code == 2 and "--rays need --method object-space" in r.output
-    with pytest.raises(ValueError, match="rays must be a positive integer"):
+    with pytest.raises(ValueError, match="rays must be >= 1, got 0"):
         bake(["scene:courtyard"], tmp_path / "out", method="object-space", rays=0)
     with pytest.raises(ValueError, match="unknown method 'raytrace'"):
         bake(["scene:courtyard"], tmp_path / "out", method="raytrace")

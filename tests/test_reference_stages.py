@@ -281,10 +281,22 @@ def test_far_schedule_levels_rise_only_at_aligned_boundaries():
 
 
 def test_sky_is_not_a_receiver(rng):
+    """The receivers are exactly the inner pixels of finite depth (a sky pixel is never
+    marched from), ``sky`` marks the others, and the output there is 0 by the scatter's
+    fill, not by a march's result."""
+    from ssffao.reference.receivers import receivers
     g = _stepped_gbuffer(rng)
+    rec = receivers(g)
+    inner = g.depth[g.inner]
+    assert (~np.isfinite(inner)).any()
+    assert np.isfinite(g.depth[rec.rows, rec.cols]).all()
+    assert (g.gy <= rec.rows).all() and (rec.rows < g.shape[0] - g.gy).all()
+    assert (g.gx <= rec.cols).all() and (rec.cols < g.shape[1] - g.gx).all()
+    assert len(rec) == int(np.isfinite(inner).sum())
+    assert len(set(zip(rec.rows.tolist(), rec.cols.tolist()))) == len(rec)
     res = ambient_obscurance(g, Settings(radius=2.0))
-    assert res.sky.any() and np.all(res.obscurance[res.sky] == 0)
-    assert np.all(np.isfinite(res.obscurance))
+    np.testing.assert_array_equal(res.sky, ~np.isfinite(inner))
+    assert np.all(res.obscurance[res.sky] == 0) and np.all(np.isfinite(res.obscurance))
 
 
 @pytest.mark.parametrize("method", ["ssffao", "mipmap", "sparse", "dense"])

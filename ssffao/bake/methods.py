@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import hashlib
 import multiprocessing
-import numbers
 import os
 import time
 
 import numpy as np
 
+from .. import validation as V
 from ..api import IMPLS, compute_ao, default_radius
 from ..falloff import Falloff
 from ..settings import METHODS, Settings
@@ -38,10 +38,8 @@ def _check_method(method, impl, rays, seed):
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(BAKE_METHODS)}")
     if impl not in IMPLS:
         raise ValueError(f"unknown impl {impl!r}; choose one of {', '.join(IMPLS)}")
-    if isinstance(rays, bool) or not isinstance(rays, numbers.Integral) or rays < 1:
-        raise ValueError(f"rays must be a positive integer, got {rays!r}")
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    V.integer(rays, "rays", lo=1)
+    V.integer(seed, "seed", lo=0)
 
 
 def _with_radius(settings: Settings, radius: float) -> Settings:

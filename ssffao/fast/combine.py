@@ -343,8 +343,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         reach = math.inf
     levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
     mcode = METHOD_CODES[method]
-    mc = march_constants(settings, mcode, levels_all, reach, settings.skip_converged,
-                         bent_normals)
+    mc = march_constants(settings, mcode, levels_all, reach, bent_normals)
     # the far field's input of each method, None for the others (see _sample_orientation)
     pyr, pyr_keep = None, None
     if method == "mipmap":
@@ -463,7 +462,7 @@ def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
     reach = float(f.support) if f.finite_support else math.inf
     cam = camera_constants(gbuffer.camera)
     levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
-    mc = march_constants(settings, METHOD_CODES["ssffao"], levels_all, reach, False)
+    mc = march_constants(settings, METHOD_CODES["ssffao"], levels_all, reach)
     alpha_k = directions(settings.directions)[k]
     grid = sweep_grid(gbuffer.shape, alpha_k)
     ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)

@@ -13,7 +13,6 @@ record         fields
                beyond which F = 0; ``inf``), ``table``, ``table_n`` (a user falloff's table)
 ``MarchC``     the sampling settings shared by every direction (see :func:`march_constants`)
 ``DirC``       one half-direction: its angles, in-plane axis and near-field stencil
-``GridC``      the sweep grid of an orientation
 =============  ========================================================================
 
 Units: screen quantities in pixels, view-space quantities in the G-buffer's units,
@@ -29,8 +28,8 @@ from collections import namedtuple
 
 import numpy as np
 
-__all__ = ["CameraC", "FalloffC", "MarchC", "DirC", "GridC", "camera_constants",
-           "falloff_constants", "march_constants", "direction_constants", "grid_constants",
+__all__ = ["CameraC", "FalloffC", "MarchC", "DirC", "camera_constants",
+           "falloff_constants", "march_constants", "direction_constants",
            "M_SSFFAO", "M_MIPMAP", "M_SPARSE", "M_DENSE", "METHOD_CODES"]
 
 M_SSFFAO, M_MIPMAP, M_SPARSE, M_DENSE = range(4)
@@ -51,7 +50,6 @@ MarchC = namedtuple("MarchC", [
     "endpoint",     # falloff at the sample (True) or at the segment (False)
     "far_only",     # no near field
     "reach",        # the falloff's support when the reach skip is on, else inf
-    "converge",     # the convergence skip is on
     "bent",         # sum the bent normal's moment of every raise
 ])
 DirC = namedtuple("DirC", [
@@ -66,7 +64,6 @@ DirC = namedtuple("DirC", [
     "near_rc",      # (n, 6) int64: the same as (row, column) offsets
     "near_reach",   # largest |row|, |column| offset of any stencil vertex (pixels)
 ])
-GridC = namedtuple("GridC", "line0 n_lines m0 m_end")
 
 
 def camera_constants(camera) -> CameraC:
@@ -89,10 +86,10 @@ def falloff_constants(falloff):
 
 
 def march_constants(settings, method_code: int, n_levels: int, reach: float,
-                    converge: bool, bent: bool = False) -> MarchC:
+                    bent: bool = False) -> MarchC:
     """``MarchC`` of ``settings`` for one method: ``n_levels`` LOD levels in use, ``reach``
-    the support of the reach skip (``inf``: off), ``converge`` the convergence skip,
-    ``bent`` whether the bent normals are computed."""
+    the support of the reach skip (``inf``: off), ``bent`` whether the bent normals are
+    computed."""
     from .slices import quadrature_depth
     n = settings.directions
     return MarchC(int(method_code), int(settings.b0), int(n_levels),
@@ -102,7 +99,7 @@ def march_constants(settings, method_code: int, n_levels: int, reach: float,
                   float(settings.near_radius),
                   -1 if settings.closed_form else quadrature_depth(settings.quadrature),
                   settings.falloff_distance == "endpoint", bool(settings.far_only),
-                  float(reach), bool(converge), bool(bent))
+                  float(reach), bool(bent))
 
 
 def direction_constants(camera, settings, j: int, limit: float, width: int):
@@ -128,8 +125,3 @@ def direction_constants(camera, settings, j: int, limit: float, width: int):
                  address(tw, np.float64), address(off, np.int64), address(rc, np.int64),
                  reach), (tw, off, rc))
 
-
-def grid_constants(grid) -> GridC:
-    """``GridC`` of a :class:`~ssffao.reference.proxy.SweepGrid`."""
-    return GridC(int(grid.line0), int(grid.n_lines), int(grid.m0),
-                 int(grid.m0 + grid.n_steps))

@@ -323,7 +323,7 @@ def build_packed(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, levels: 
     _running_sums(points, valid, off, nb, data_off, data)
     flags = np.zeros(data.shape[0], np.uint8)
     if settings.lod and settings.lod_split > 0 and levels > 1:
-        mc = march_constants(settings, M_SSFFAO, levels, math.inf, False)
+        mc = march_constants(settings, M_SSFFAO, levels, math.inf)
         h_cap = split_windows(mc.b0, mc.near_radius, mc.ratio, mc.hw_scale, levels)
         h_cap[h_cap < 0] = 254                 # the last level: any window
         _split_flags(points, valid, off, nb, k0, data_off, h_cap, mc.split, flags)

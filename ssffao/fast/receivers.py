@@ -22,7 +22,7 @@ from ..reference.receivers import Receivers
 from ..reference.receivers import receivers as reference_receivers
 from .config import JIT, PARALLEL
 
-__all__ = ["Receivers", "receivers", "packed"]
+__all__ = ["Receivers", "receivers"]
 
 
 @numba.njit(**PARALLEL)
@@ -112,10 +112,3 @@ def receivers(gbuffer: GBuffer) -> Receivers:
         raise AssertionError("unreachable: normals checked above")
     return Receivers(rows, cols, cols + 0.5, rows + 0.5,
                      gbuffer.depth[rows, cols].astype(np.float64), out)
-
-
-def packed(rec: Receivers):
-    """``(u, v, depth, normal)`` as C-contiguous float64 arrays."""
-    return (np.ascontiguousarray(rec.u, np.float64), np.ascontiguousarray(rec.v, np.float64),
-            np.ascontiguousarray(rec.depth, np.float64),
-            np.ascontiguousarray(rec.normal, np.float64))

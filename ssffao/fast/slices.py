@@ -18,12 +18,13 @@ import numba
 import numpy as np
 
 from ..falloff import RATIONAL, TABLE, falloff_named, table_position
-from ..reference.slices import (CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE, NARROW_SIN, PREV_NONE, PREV_POINT,  # noqa: F401
-                                PREV_SKIRT, directions, orientation_of, t_axis)
+# the constants both paths use (the reference defines them with their reasons)
+from ..reference.slices import (CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE, NARROW_SIN, PREV_NONE,
+                                PREV_POINT, PREV_SKIRT)
 from .config import INLINE, JIT, PARALLEL
 from .memory import load_f64
 
-__all__ = ["directions", "orientation_of", "quadrature_depth", "receiver_frame",
+__all__ = ["quadrature_depth", "receiver_frame",
            "start_horizon", "above_horizon", "raise_interval", "slice_weights",
            "PREV_NONE", "PREV_POINT", "PREV_SKIRT"]
 
@@ -42,16 +43,6 @@ def ray_xy(cam, u, v):
     if cam.persp:
         return (u - cam.cx) / cam.fx, -(v - cam.cy) / cam.fy
     return (u - cam.cx) * cam.sx, -(v - cam.cy) * cam.sy
-
-
-@numba.njit(**JIT)
-def rho_kappa(persp, rx, ry, thx, thy):
-    """``rho = r . T^`` and ``kappa = sqrt(1 + q^2)``, ``q = T^ x r`` (1 for orthographic)."""
-    rho = rx * thx + ry * thy
-    if not persp:
-        return rho, 1.0
-    q = thx * ry - thy * rx
-    return rho, math.sqrt(1.0 + q * q)
 
 
 @numba.njit(**JIT)
@@ -172,16 +163,6 @@ def _measure(c, s, uac, uas, ubc, ubs, w):
     """``G(theta_b) - G(theta_a)`` from the unit vectors ``u_a``, ``u_b`` and the angle
     ``w`` between them: the integral of ``g`` over the piece (no trigonometry)."""
     return c / 2 * (ubs * ubs - uas * uas) + s / 2 * w - s / 2 * (ubs * ubc - uas * uac)
-
-
-@numba.njit(**JIT)
-def _half(c, s):
-    """``(cos, sin)`` of half the angle of the unit vector ``(c, s)`` (angle in [0, pi])."""
-    if c >= 0.0:
-        ch = math.sqrt(0.5 * (1.0 + c))
-        return ch, s / (2.0 * ch)
-    sh = math.sqrt(0.5 * (1.0 - c))
-    return s / (2.0 * sh), sh
 
 
 @numba.njit(**INLINE)

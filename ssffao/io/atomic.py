@@ -46,9 +46,11 @@ def check_output_path(path, *, extensions=None, what: str = "output") -> str:
 
 
 @contextlib.contextmanager
-def atomic_target(path):
+def atomic_target(path, *, keep_extension: bool = False):
     """Yield a temporary path beside ``path``; when the block succeeds, fsync it and
-    rename it over ``path``. The temporary is removed whatever happens."""
+    rename it over ``path``. The temporary is removed whatever happens. With
+    ``keep_extension`` the temporary ends in ``path``'s extension (``.x.npy.<hex>.tmp.npy``),
+    for writers that pick the format by the name."""
     path = os.fspath(path)
     name = os.path.basename(path)
     if not path or name in ("", ".", ".."):
@@ -59,7 +61,8 @@ def atomic_target(path):
     if not os.path.isdir(folder):
         raise FileNotFoundError(f"cannot write {path}: folder {folder} does not exist")
     while True:
-        tmp = os.path.join(folder, f".{name[:100]}.{secrets.token_hex(6)}.tmp")
+        tmp = os.path.join(folder, f".{name[:100]}.{secrets.token_hex(6)}.tmp"
+                                   f"{os.path.splitext(name)[1] if keep_extension else ''}")
         try:
             fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
             break

@@ -4,31 +4,10 @@ own stages against, stage by stage.
 
 Cases
 -----
-============  ===========================================================================
-case          what it exercises
-============  ===========================================================================
-plane         perspective, anisotropic focal lengths, a tilted plane; one view, LOD,
-              rational falloff
-step          perspective, a diagonal step and a box; two views (tilt 20), linear
-              falloff, wide sector windows
-ortho_bumps   orthographic, anisotropic pixels, a bumpy patch; LOD off, uniform near
-              field (``near_exact`` off, step 1.5), smoothstep falloff, 2 nodes
-sky_edge      perspective, a slanted sky edge and sky holes; ``near_radius`` 0 (the near
-              field only to the first bin boundary), exponential falloff,
-              ``far_spacing`` 0.8
-pit           perspective, a square pit; far field only (from 1 px), constant falloff
-              of large radius, endpoint falloff distance, 8 nodes
-boxes         perspective, two boxes on a sloped floor; rational falloff by the
-              midpoint rule (4 nodes)
-colonnade     perspective, columns before a far wall over a floor (coarse bins split
-              at the depth jumps); rational falloff in closed form
-ortho_views2  orthographic, two views (tilt 15), a block on a tilted, rippled ground, a
-              sky corner; rational falloff
-unit_bins     perspective, fx / fy = 1.6; unit bins (``B0 = 1``), near radius 1 px,
-              constant falloff of small radius
-grazing       perspective, a floor seen towards its horizon with sky above and a box on
-              it; linear falloff, ``far_spacing`` 1.5
-============  ===========================================================================
+``CASES`` maps each case's name to the function that builds it; the function's
+docstring says what the case exercises (camera, scene, views, LOD, falloff, nodes),
+and so do ``python -m ssffao.porting.golden --list`` and the manifest's
+``description`` (both from that docstring).
 
 Every case has ``N = 8`` half-directions and stores the proxy of orientation ``k = 3``
 (``alpha = 135`` degrees, whose sweep grid starts at a negative line and a negative step,
@@ -71,8 +50,8 @@ half-directions ``alpha_j = 2 pi j / N``.
 
 Tolerances (``manifest.json``, per array): receivers, grid, valid flags and counts exact;
 frames and weights ``1e-12``; proxy points, supports, sums and far-field sample points
-``1e-10`` absolute plus ``1e-10`` relative; integrals and AO ``1e-9`` (``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``,
-``AO_ATOL`` of :mod:`ssffao.constants`). They are for a float64 port; a float32 port must
+``1e-10`` absolute plus ``1e-10`` relative; integrals and AO ``1e-9``
+(``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``, ``AO_ATOL`` of :mod:`ssffao.constants`). They are for a float64 port; a float32 port must
 measure and state its own (docs/ALGORITHM.md; what is known is in the constants' table).
 
 Comparing a port
@@ -104,9 +83,9 @@ from ..constants import AO_ATOL, GOLDEN_FRAME_ATOL, GOLDEN_PROXY_TOL
 from ..gbuffer import GBuffer, unit_scale
 from ..settings import Settings
 
-__all__ = ["DATA_DIR", "CASES", "ORIENTATION", "case_inputs", "record", "write", "load",
-           "load_manifest", "stored_inputs", "check_arrays", "check_port", "fast_arrays",
-           "main"]
+__all__ = ["DATA_DIR", "CASES", "ORIENTATION", "description", "case_inputs", "record",
+           "write", "load", "load_manifest", "stored_inputs", "check_arrays", "check_port",
+           "fast_arrays", "main"]
 
 DATA_DIR = Path(__file__).with_name("data")
 ORIENTATION = 3
@@ -120,6 +99,7 @@ def _grid(shape):
 
 
 def _plane():
+    """perspective, anisotropic focal lengths, tilted plane; one view, LOD, rational"""
     from ..testing import plane_depth
     cam = PerspectiveCamera(17.0, 15.0, 9.4, 7.7)
     n = np.array([0.35, -0.25, 1.0])
@@ -129,6 +109,7 @@ def _plane():
 
 
 def _step():
+    """perspective, diagonal step and a box; two views, linear falloff, wide sectors"""
     cam = PerspectiveCamera(16.0, 16.0, 9.0, 9.0)
     u, v = _grid((18, 18))
     depth = np.where(0.6 * u + 0.8 * v > 11.0, 0.55, 0.8)
@@ -139,6 +120,8 @@ def _step():
 
 
 def _ortho_bumps():
+    """orthographic, anisotropic pixels, bumpy patch; LOD off, uniform near field,
+    smoothstep falloff, 2 nodes"""
     cam = OrthographicCamera(0.04, 0.05, 10.3, 8.2)
     u, v = _grid((16, 20))
     depth = 0.75 + 0.08 * np.sin(0.7 * u) * np.cos(0.5 * v) + 0.05 * np.sin(0.3 * (u + v))
@@ -148,6 +131,8 @@ def _ortho_bumps():
 
 
 def _sky_edge():
+    """perspective, slanted sky edge and sky holes; near_radius 0 (near field to the
+    first bin boundary), exponential falloff, far_spacing 0.8"""
     cam = PerspectiveCamera(14.0, 14.0, 8.5, 7.5)
     u, v = _grid((16, 16))
     depth = 0.7 + 0.1 * v / 16
@@ -160,6 +145,8 @@ def _sky_edge():
 
 
 def _pit():
+    """perspective, square pit; far field only (from 1 px), constant falloff, endpoint
+    distance, 8 nodes"""
     cam = PerspectiveCamera(15.0, 15.0, 8.0, 8.0)
     depth = np.full((16, 16), 0.6)
     depth[5:11, 5:11] = 0.95
@@ -170,6 +157,8 @@ def _pit():
 
 
 def _boxes():
+    """perspective, two boxes on a sloped floor; rational falloff by the midpoint rule
+    (4 nodes)"""
     cam = PerspectiveCamera(15.0, 16.0, 9.0, 8.0)
     u, v = _grid((16, 18))
     depth = 0.9 - 0.01 * v
@@ -181,6 +170,8 @@ def _boxes():
 
 
 def _colonnade():
+    """perspective, columns before a far wall over a floor (coarse bins split at the
+    depth jumps); rational falloff in closed form"""
     cam = PerspectiveCamera(16.0, 16.0, 10.0, 8.0)
     u, v = _grid((16, 20))
     depth = np.where(v > 11.0, 0.95 - 0.08 * (v - 11.0), 0.95)    # a far wall, a floor
@@ -190,6 +181,8 @@ def _colonnade():
 
 
 def _ortho_views2():
+    """orthographic, two views (tilt 15), a block on tilted rippled ground, a sky
+    corner; rational falloff"""
     cam = OrthographicCamera(0.05, 0.05, 9.0, 8.0)
     u, v = _grid((16, 18))
     depth = 0.8 - 0.015 * u + 0.04 * np.cos(0.9 * v)
@@ -201,6 +194,8 @@ def _ortho_views2():
 
 
 def _unit_bins():
+    """perspective, fx / fy = 1.6; unit bins (B0 = 1), near radius 1 px, constant
+    falloff of small radius"""
     cam = PerspectiveCamera(24.0, 15.0, 8.0, 7.0)
     u, v = _grid((14, 16))
     depth = 0.7 + 0.02 * u
@@ -210,6 +205,8 @@ def _unit_bins():
 
 
 def _grazing():
+    """perspective, a floor towards its horizon with sky above and a box on it; linear
+    falloff, far_spacing 1.5"""
     cam = PerspectiveCamera(14.0, 14.0, 8.0, 5.0)
     u, v = _grid((16, 16))
     depth = np.where(v > 5.5, 0.3 * 14.0 / np.where(v > 5.5, v - 5.0, 1.0), np.inf)  # a floor
@@ -222,6 +219,13 @@ def _grazing():
 CASES = {"plane": _plane, "step": _step, "ortho_bumps": _ortho_bumps, "sky_edge": _sky_edge,
          "pit": _pit, "boxes": _boxes, "colonnade": _colonnade,
          "ortho_views2": _ortho_views2, "unit_bins": _unit_bins, "grazing": _grazing}
+
+
+def description(name: str) -> str:
+    """What case ``name`` exercises: its function's docstring, on one line."""
+    if name not in CASES:
+        raise ValueError(f"unknown golden case {name!r}; choose one of {', '.join(CASES)}")
+    return " ".join(CASES[name].__doc__.split())
 
 
 def case_inputs(name: str):
@@ -446,7 +450,7 @@ def write(out_dir=None, *, cases=None) -> Path:
         arrays = record(g, s)
         np.savez_compressed(out / f"{name}.npz", **arrays)
         manifest["cases"][name] = {
-            "description": _DESCRIPTIONS[name],
+            "description": description(name),
             "shape": list(g.shape), "guard": [g.gx, g.gy], "camera": _camera_dict(g.camera),
             "settings": s.to_dict(),
             "arrays": {k: {"shape": list(v.shape), "dtype": str(v.dtype), "stage": _stage(k),
@@ -458,26 +462,6 @@ def write(out_dir=None, *, cases=None) -> Path:
     return out
 
 
-_DESCRIPTIONS = {
-    "plane": "perspective, anisotropic focal lengths, tilted plane; one view, LOD, rational",
-    "step": "perspective, diagonal step and a box; two views, linear falloff, wide sectors",
-    "ortho_bumps": "orthographic, anisotropic pixels, bumpy patch; LOD off, uniform near "
-                   "field, smoothstep falloff, 2 nodes",
-    "sky_edge": "perspective, slanted sky edge and sky holes; near_radius 0 (near field to "
-                "the first bin boundary), exponential falloff, far_spacing 0.8",
-    "pit": "perspective, square pit; far field only (from 1 px), constant falloff, endpoint "
-           "distance, 8 nodes",
-    "boxes": "perspective, two boxes on a sloped floor; rational falloff by the midpoint "
-             "rule (4 nodes)",
-    "colonnade": "perspective, columns before a far wall over a floor (coarse bins split at "
-                 "the depth jumps); rational falloff in closed form",
-    "ortho_views2": "orthographic, two views (tilt 15), a block on tilted rippled ground, a "
-                    "sky corner; rational falloff",
-    "unit_bins": "perspective, fx / fy = 1.6; unit bins (B0 = 1), near radius 1 px, constant "
-                 "falloff of small radius",
-    "grazing": "perspective, a floor towards its horizon with sky above and a box on it; "
-               "linear falloff, far_spacing 1.5",
-}
 
 
 def load_manifest(data_dir=None) -> dict:

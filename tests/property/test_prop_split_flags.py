@@ -32,7 +32,7 @@ from ssffao.settings import Settings
 
 def _windows(s: Settings, levels: int):
     """The windows the fast path's proxy uses (as ``build_packed`` computes them)."""
-    mc = march_constants(s, M_SSFFAO, levels, math.inf, False)
+    mc = march_constants(s, M_SSFFAO, levels, math.inf)
     return split_windows(mc.b0, mc.near_radius, mc.ratio, mc.hw_scale, levels)
 
 
