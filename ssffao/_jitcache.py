@@ -44,15 +44,36 @@ def kernel_cache_dir() -> Path:
     return base / h.hexdigest()[:16]
 
 
-def kernels_cached() -> bool:
-    """Whether the kernel cache of the current sources holds compiled kernels (if not,
-    the first AO of the fast path compiles them: about half a minute on two cores)."""
+def _cache_folder() -> Path:
     import numba
-    folder = Path(numba.config.CACHE_DIR or kernel_cache_dir())
+    return Path(numba.config.CACHE_DIR or kernel_cache_dir())
+
+
+def kernels_cached(method: str | None = None) -> bool:
+    """Whether the kernel cache of the current sources holds compiled kernels (if not,
+    the first AO of the fast path compiles them; docs/performance.md, "Cold compile",
+    has the time). With ``method``: whether that method's kernels were compiled into
+    it (:func:`mark_compiled`; ``"ssffao"``, the default job, also counts as compiled
+    when any kernel is cached). Each method compiles its own far field the first time it
+    runs, so a first mipmap, sparse or dense run compiles too."""
+    folder = _cache_folder()
     try:
+        if method not in (None, "ssffao"):
+            return (folder / f"compiled-{method}").is_file()
         return any(folder.rglob("*.nbc"))
     except OSError:
         return False
+
+
+def mark_compiled(method: str) -> None:
+    """Record in the kernel cache that ``method``'s kernels are compiled (a marker file;
+    the cache folder is per source version, so a new version starts without them)."""
+    folder = _cache_folder()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / f"compiled-{method}").touch()
+    except OSError:
+        pass  # a read-only cache: the note is shown again, nothing else changes
 
 
 def configure() -> None:

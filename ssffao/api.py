@@ -247,6 +247,7 @@ def _compute(image, *, camera, normals, method, settings, impl, progress, thread
 
 def ambient_occlusion(image, *, camera=None, normals=None, method: str = "ssffao",
                       settings: Settings | None = None, impl: str = "fast",
+                      threads: int | None = None, progress=None,
                       **overrides) -> np.ndarray:
     """AO visibility ``1 - A`` of the inner image, float32 ``(H - 2 gy, W - 2 gx)``.
 
@@ -260,7 +261,8 @@ def ambient_occlusion(image, *, camera=None, normals=None, method: str = "ssffao
     >>> ao = ssffao.ambient_occlusion(depth, camera=cam)                # doctest: +SKIP
     """
     return _compute(image, camera=camera, normals=normals, method=method, settings=settings,
-                    impl=impl, progress=None, threads=None, overrides=overrides).visibility
+                    impl=impl, progress=progress, threads=threads,
+                    overrides=overrides).visibility
 
 
 def render(mesh, *, eye, target, up=(0.0, 1.0, 0.0), vfov: float = 60.0, size=(320, 180),

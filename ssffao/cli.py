@@ -32,10 +32,6 @@ class SsffaoError(click.ClickException):
     """An error the user can act on: printed as one line, exit status 1."""
 
 
-def _fail(exc: Exception):
-    raise SsffaoError(str(exc)) from None
-
-
 # what a command may raise for bad input or a bad environment: shown as one line
 _USER_ERRORS = (OSError, ValueError, TypeError, KeyError, MemoryError, RecursionError,
                 OverflowError, ImportError)
@@ -345,12 +341,26 @@ def _settings(directions, b0, views, lod, near_radius, far_only, falloff, radius
                     radius=radius)
 
 
+COMPILE_NOTE = "compiling kernels (first run only, under a minute on two cores)"
+
+
+def _compile_note(method: str) -> str:
+    """What ``ssffao ao`` / ``demo`` / ``bake`` say before a run that compiles."""
+    if method == "ssffao":
+        return COMPILE_NOTE
+    return (f"compiling the {method} method's kernels (its first run only, under a minute "
+            "on two cores)")
+
+
 def _run_ao(gbuffer, method, settings, impl, out: Output, threads=None, bent_normals=False):
+    """``compute_ao`` with the compile note, the progress bar and warnings as notes;
+    ``res.compiled`` says whether this run compiled the kernels (its time includes it)."""
     import warnings
-    from ._jitcache import kernels_cached
+    from ._jitcache import kernels_cached, mark_compiled
     from .api import compute_ao
-    if impl == "fast" and not kernels_cached():
-        out.status("compiling kernels (first run only, about half a minute)")
+    compiling = impl == "fast" and not kernels_cached(method)
+    if compiling:
+        out.status(_compile_note(method))
     update, close = out.bar(f"AO ({method})", unit="orientation")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -361,7 +371,16 @@ def _run_ao(gbuffer, method, settings, impl, out: Output, threads=None, bent_nor
             close()
     for w in caught:
         out.note(str(w.message))
+    if impl == "fast":
+        mark_compiled(method)
+    res.compiled = compiling
     return res
+
+
+def _seconds(res) -> str:
+    """``res.seconds`` for people: a run that compiled says so."""
+    return f"{res.seconds:.2f} s" + (" (including the first run's compile)"
+                                     if getattr(res, "compiled", False) else "")
 
 
 def _write_pictures(folder: Path, gbuffer, visibility):
@@ -413,9 +432,10 @@ def demo(out, size, scene, impl, threads, quiet, no_progress, as_json):
     save_ao(folder / "ao.npy", res.visibility)
     _write_pictures(folder, g, res.visibility)
     files = ["ao.png", "depth.png", "normals.png", "ao.npy", "gbuffer.npz"]
-    o.result(f"AO in {res.seconds:.2f} s ({res.impl}); wrote {folder}/{', '.join(files)}",
+    o.result(f"AO in {_seconds(res)} ({res.impl}); wrote {folder}/{', '.join(files)}",
              {"out": str(folder), "files": files, "scene": spec.name, "size": list(size),
-              "impl": res.impl, "radius": res.settings.radius, "seconds": res.seconds})
+              "impl": res.impl, "radius": res.settings.radius, "seconds": res.seconds,
+              "compiled": res.compiled})
 
 
 @main.command()
@@ -615,6 +635,9 @@ def _check_bits(bits, paths):
               help="Camera JSON when --gbuffer is a depth image.")
 @click.option("--background", type=float, default=None,
               help="With a depth image: depth at or beyond which a pixel is sky (1e10).")
+@click.option("--depth-channel", default=None,
+              help="With a depth image: the EXR channel (or .npz array) of the depth "
+                   "(default: Z, *.Depth.Z, depth.V, Y or the only one).")
 @click.option("--channel", default=None,
               help="Channel of AO holding the AO, for RGB(A) PNG or EXR output (R, G, B, A or "
                    "an EXR channel name; default: any, when they are equal).")
@@ -630,8 +653,8 @@ def _check_bits(bits, paths):
 @click.option("--max-e-a", "max_e_a", default=None, callback=_fraction,
               help="Exit with status 1 when e_A exceeds this (0.02 or 2%), for a port's CI.")
 @output_options
-def compare(ao, ref, gbuffer, camera, background, channel, flip_y, include_sky, out, heatmap,
-            max_e_a, quiet, no_progress, as_json):
+def compare(ao, ref, gbuffer, camera, background, depth_channel, channel, flip_y, include_sky,
+            out, heatmap, max_e_a, quiet, no_progress, as_json):
     """Compare AO against a reference REF; print one JSON line with e_A, e_5 (fractions),
     bias, max and pixels."""
     from .io import load_ao
@@ -649,11 +672,15 @@ def compare(ao, ref, gbuffer, camera, background, channel, flip_y, include_sky, 
     if gbuffer:
         if include_sky:
             raise click.UsageError("--include-sky applies without --gbuffer")
-        g = _load_input(gbuffer, o, camera=camera, background=background)
+        g = _load_input(gbuffer, o, camera=camera, background=background,
+                        depth_channel=depth_channel)
         mask = np.isfinite(g.depth[g.inner])
         if mask.shape != a.shape:
             raise ValueError(f"{gbuffer} has inner size {mask.shape[1]}x{mask.shape[0]}, {ao} "
                              f"is {a.shape[1]}x{a.shape[0]}")
+    elif depth_channel is not None or background is not None or camera is not None:
+        raise click.UsageError("--camera, --background and --depth-channel apply to "
+                               "--gbuffer")
     elif include_sky:
         mask = None
     else:
@@ -725,7 +752,7 @@ def ao(gbuffer, out, camera, depth_channel, background, normals_path, normals_ch
         from .io.ao import save_bent_normals
         save_bent_normals(bent_out, res.bent_normals)
     line = (f"wrote {out}: {method} ({res.impl}), N={s.directions}, R={s.radius:.4g}, "
-            f"{res.seconds:.2f} s")
+            f"{_seconds(res)}")
     if bent_out:
         line += f"; bent normals to {bent_out}"
     if show_stats and not o.as_json:
@@ -733,7 +760,7 @@ def ao(gbuffer, out, camera, depth_channel, background, normals_path, normals_ch
     payload = {"out": out, "png": png, "bent_normals": bent_out, "method": method,
                "impl": res.impl,
                "directions": s.directions, "radius": s.radius, "seconds": res.seconds,
-               "shape": list(res.visibility.shape),
+               "compiled": res.compiled, "shape": list(res.visibility.shape),
                "mean_visibility": float(res.visibility.mean())}
     if show_stats or o.as_json:
         payload["stats"] = res.stats
@@ -748,33 +775,45 @@ def vectors():
 @vectors.command("export")
 @click.argument("folder", type=click.Path(file_okay=False))
 @click.option("--case", "cases", multiple=True, help="Only this case (repeat).")
-def vectors_export(folder, cases):
+@output_options
+def vectors_export(folder, cases, quiet, no_progress, as_json):
     """Regenerate the golden vectors from the NumPy reference into FOLDER
     (<case>.npz per case and manifest.json)."""
     from .porting import golden
+    o = _output(quiet, no_progress, as_json)
+    names = list(cases or golden.CASES)
     out = golden.write(folder, cases=list(cases) or None)
-    click.echo(f"wrote {', '.join(cases or golden.CASES)} to {out}")
+    o.result(f"wrote {', '.join(names)} to {out}", {"folder": str(out), "cases": names})
 
 
 @vectors.command("check")
 @click.argument("folder", type=click.Path(exists=True, file_okay=False))
 @click.argument("port_dir", type=click.Path(exists=True, file_okay=False))
 @click.option("--case", "cases", multiple=True, help="Only this case (repeat).")
-def vectors_check(folder, port_dir, cases):
+@output_options
+def vectors_check(folder, port_dir, cases, quiet, no_progress, as_json):
     """Compare a port's outputs PORT_DIR/<case>.npz with the golden vectors in FOLDER
     (as written by `ssffao vectors export`), stage by stage; exit 1 naming the first
-    stage, case, array and index that differ."""
+    stage, case, array and index that differ (on stderr; with --json, a JSON object with
+    "ok" and "problems" on stdout)."""
     from .porting import golden
+    o = _output(quiet, no_progress, as_json)
     if not (Path(folder) / "manifest.json").is_file():
         raise click.ClickException(f"{folder} has no manifest.json: write the golden "
                                    "vectors with `ssffao vectors export FOLDER`")
+    checked = list(cases) or list(golden.load_manifest(folder)["cases"])
     problems = golden.check_port(port_dir, data_dir=folder, cases=list(cases) or None)
     if problems:
-        click.echo(f"FAIL: {len(problems)} problem(s), the first failing stage first:", err=True)
-        for msg in problems:
-            click.echo("  " + msg, err=True)
+        if o.as_json:
+            o.result("", {"ok": False, "cases": checked, "problems": problems})
+        else:
+            click.echo(f"FAIL: {len(problems)} problem(s), the first failing stage first:",
+                       err=True)
+            for msg in problems:
+                click.echo("  " + msg, err=True)
         sys.exit(1)
-    click.echo("OK: every provided array agrees with the golden vectors")
+    o.result("OK: every provided array agrees with the golden vectors",
+             {"ok": True, "cases": checked, "problems": []})
 
 
 def _register_optional_commands():

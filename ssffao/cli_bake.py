@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import collections
 import time
+import warnings
 
 import click
 
@@ -39,6 +41,14 @@ def _bake_settings(directions, b0, views, lod, near_radius, far_only, falloff, r
         raise SsffaoError(str(exc)) from None
 
 
+def _warnings_as_notes(caught, o) -> None:
+    """The frames' warnings (a guard band too narrow, ...) as notes, which --quiet
+    silences: each message once, with how many frames gave it."""
+    counts = collections.Counter(str(w.message) for w in caught)
+    for message, n in counts.items():
+        o.note(message + (f" ({n} frames)" if n > 1 else ""))
+
+
 def _orbit(frames, radius, height, start, target, up, vfov):
     given = {"--orbit-radius": radius, "--orbit-height": height, "--orbit-start": start,
              "--target": target}
@@ -59,7 +69,23 @@ def _orbit(frames, radius, height, start, target, up, vfov):
                    "manifest.jsonl.")
 @click.option("--camera", type=click.Path(dir_okay=False), default=None,
               help="Camera JSON of the depth images, or a camera path for a mesh (a JSON "
-                   "list of {eye, target, up?, vfov_deg?} or {\"orbit\": {...}}).")
+                   "list of {eye, target, up?, vfov_deg?}, one such object, or "
+                   "{\"orbit\": {...}}).")
+@click.option("--channel", "depth_channel", default=None,
+              help="Depth images: the EXR channel (or .npz array) of the depth (default: Z, "
+                   "*.Depth.Z, depth.V, Y or the only one).")
+@click.option("--background", type=float, default=None,
+              help="Depth images: the depth at or beyond which a pixel is sky (default "
+                   "1e10, Blender's background; 'inf' keeps every finite depth).")
+@click.option("--normals", "normals_template", default=None, metavar="TEMPLATE",
+              help="Depth images: each one's normal pass, {stem} standing for the image's "
+                   "name, relative to its folder ('{stem}.normals.exr'; '{stem}.exr' with "
+                   "--normals-channel reads a multilayer EXR's own pass).")
+@click.option("--normals-channel", default=None,
+              help="EXR layer of the normals (default: *.Normal, N, XYZ or RGB).")
+@click.option("--normals-space", type=click.Choice(["view", "world"]), default=None,
+              help="world: rotate by the camera JSON's camera_to_world (Blender's normal "
+                   "pass is world-space; default view).")
 @click.option("--resume", is_flag=True,
               help="Skip frames already finished with the same settings.")
 @click.option("--dask-scheduler", "scheduler", metavar="ADDR", default=None,
@@ -101,9 +127,11 @@ def _orbit(frames, radius, height, start, target, up, vfov):
 @click.option("--progress", "_progress", is_flag=True, hidden=True)
 @_bake_ao_options
 @output_options
-def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
+def bake(inputs, out_dir, camera, depth_channel, background, normals_template,
+         normals_channel, normals_space, resume, scheduler, orbit_frames, orbit_radius,
          orbit_height, orbit_start, target, up, vfov, size, guard, fmt, threads, rays, seed,
-         bent_normals, _progress, method, directions, b0, views, lod, near_radius, far_only, falloff, radius,
+         bent_normals, _progress, method, directions, b0, views, lod, near_radius, far_only,
+         falloff, radius,
          impl, quiet, no_progress, as_json):
     """Bake AO for many frames: G-buffer .npz files, depth images with a camera JSON,
     folders and globs of them, or a mesh (files, scene:NAME or shared:NAME) along a
@@ -129,24 +157,37 @@ def bake(inputs, out_dir, camera, resume, scheduler, orbit_frames, orbit_radius,
                "scene, else a quarter of its median depth (the manifest records it)")
     if method != OBJECT_SPACE and impl == "fast":
         from ._jitcache import kernels_cached
-        if not kernels_cached():
-            o.status("compiling kernels (first run only, about half a minute)")
+        from .cli import _compile_note
+        if not kernels_cached(method):
+            o.status(_compile_note(method))
     t0 = time.perf_counter()
+    caught = []
     try:
-        rows = bk.bake(inputs, out_dir, settings=settings, method=method, impl=impl,
-                       resume=resume, scheduler=scheduler, progress=o.progress, camera=camera,
-                       orbit=orbit, view_defaults=view_defaults, size=size, guard=guard,
-                       fmt=fmt, auto_radius=radius is None, threads=threads,
-                       rays=DEFAULT_RAYS if rays is None else rays,
-                       seed=0 if seed is None else seed, bent_normals=bent_normals)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            rows = bk.bake(inputs, out_dir, settings=settings, method=method, impl=impl,
+                           resume=resume, scheduler=scheduler, progress=o.progress, camera=camera,
+                           orbit=orbit, view_defaults=view_defaults, size=size, guard=guard,
+                           fmt=fmt, auto_radius=radius is None, threads=threads,
+                           rays=DEFAULT_RAYS if rays is None else rays,
+                           seed=0 if seed is None else seed, bent_normals=bent_normals,
+                           depth_options=dict(channel=depth_channel, background=background,
+                                              normals=normals_template,
+                                              normals_channel=normals_channel,
+                                              normals_space=normals_space))
     except KeyboardInterrupt:
         click.echo(f"interrupted; finished frames are in {out_dir}/{bk.MANIFEST_NAME}: "
                    "rerun with --resume to go on", err=True)
         raise SystemExit(130) from None
     except (ValueError, TypeError, OSError, ImportError, bk.FolderInUseError) as exc:
         raise SsffaoError(str(exc)) from None
+    finally:
+        _warnings_as_notes(caught, o)
     elapsed = time.perf_counter() - t0
     counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "skipped", "failed")}
+    if counts["ok"] and method != OBJECT_SPACE and impl == "fast" and not scheduler:
+        from ._jitcache import mark_compiled
+        mark_compiled(method)
     for r in rows:
         if r["status"] == "failed":
             click.echo(f"failed: {r['frame']}: {r['error']}", err=True)

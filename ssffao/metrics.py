@@ -3,8 +3,10 @@
 ``e_A`` is the mean absolute AO error over the evaluated pixels; ``e_<5%`` (``e_5``) the
 share of pixels whose absolute error is below 0.05. Both are returned as fractions.
 ``mask`` (True = evaluate) chooses the pixels; without one every pixel counts, so pass
-the non-sky pixels (``np.isfinite(depth_inner)``, what ``ssffao compare`` does) to keep
-sky, where every method is exact, from diluting the error. AO and obscurance give the
+the non-sky pixels (``np.isfinite(depth_inner)``, what ``ssffao compare --gbuffer``
+does) to keep sky, where every method is exact, from diluting the error. Without a
+G-buffer, ``ssffao compare`` leaves out the pixels where the reference is exactly 1:
+sky, and any pixel that every reference ray left unoccluded. AO and obscurance give the
 same errors (``|1-a - (1-b)|``).
 
 The heat map uses matplotlib's diverging ``RdBu`` colour map (red = too dark, blue = too

@@ -199,6 +199,15 @@ def test_mesh_orbit_and_camera_paths(tmp_path):
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in (tmp_path / "cli").glob("*.npy")) == [
         "cube_0000.npy", "cube_0001.npy", "cube_0002.npy"]
+    # one camera object, as `ssffao render --camera` takes it: a path of one frame
+    one = tmp_path / "view.json"
+    one.write_text(json.dumps({"eye": [4, 3, 4], "target": [0, 0, 0], "vfov_deg": 50}))
+    r = run_cli(tmp_path / "cube.obj", "--camera", one, "--out", tmp_path / "one", "--size",
+                "32x18", "--radius", 1.0, "--directions", 8, "--no-progress")
+    assert r.exit_code == 0, r.output
+    assert [p.name for p in (tmp_path / "one").glob("*.npy")] == ["cube_0000.npy"]
+    _, by = rows_by_frame(tmp_path / "one")
+    assert by["cube_0000"]["camera"]["vfov_deg"] == 50
 
 
 def test_discovery(tmp_path, gbuffers):
@@ -250,7 +259,8 @@ def test_camera_path_validation(tmp_path):
                      ([{"eye": [0, 0, 1], "target": [0, 0, 0], "fov": 3}], "unknown key"),
                      ({"orbit": {"target": [0, 0, 0], "frames": 3}}, "missing 'radius'"),
                      ({"orbit": {"target": [0, 0, 0], "radius": 1, "frames": 0}}, "frames"),
-                     ({"cameras": []}, "list of cameras")]:
+                     ({"cameras": []}, "list of cameras"),
+                     ({"eye": [0, 0, 1], "target": [0, 0, 0], "fx": 3}, "one camera")]:
         with pytest.raises(ValueError, match=msg):
             bk.read_camera_path(bad)
     p = tmp_path / "p.json"

@@ -220,14 +220,38 @@ def test_progress_bars_only_on_a_terminal(frame, tmp_path, monkeypatch):
 
 
 def test_compile_note_when_the_kernel_cache_is_cold(frame, tmp_path, monkeypatch):
+    """A run that compiles says so before (stderr) and after (its time includes the
+    compile, also in --json); -q silences the note."""
+    import json
     import ssffao._jitcache as jc
-    monkeypatch.setattr(jc, "kernels_cached", lambda: False)
+    monkeypatch.setattr(jc, "kernels_cached", lambda method=None: False)
     r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
-    assert "compiling kernels (first run only, about half a minute)" in r.stderr
+    assert "compiling kernels (first run only, under a minute on two cores)" in r.stderr
+    assert "(including the first run's compile)" in r.stdout
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--method", "mipmap")
+    assert "compiling the mipmap method's kernels (its first run only" in r.stderr
     r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "-q")
     assert r.output == ""
-    monkeypatch.setattr(jc, "kernels_cached", lambda: True)
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--json")
+    assert json.loads(r.stdout)["compiled"] is True
+    monkeypatch.setattr(jc, "kernels_cached", lambda method=None: True)
     r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
+    assert "compiling" not in r.stderr and "first run's compile" not in r.stdout
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--json")
+    assert json.loads(r.stdout)["compiled"] is False
+
+
+def test_each_method_is_marked_compiled_after_its_first_run(frame, tmp_path, monkeypatch):
+    """The default job's kernels say nothing of mipmap's or dense's far fields: each
+    method is noted once, then marked in the kernel cache."""
+    import ssffao._jitcache as jc
+    cache = tmp_path / "kernels"
+    monkeypatch.setattr(jc, "_cache_folder", lambda: cache)
+    assert not jc.kernels_cached("dense")
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--method", "dense")
+    assert r.exit_code == 0 and "compiling the dense method's kernels" in r.stderr
+    assert jc.kernels_cached("dense") and not jc.kernels_cached("mipmap")
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--method", "dense")
     assert "compiling" not in r.stderr
 
 
@@ -277,6 +301,51 @@ def test_compare_an_rgba_capture_upside_down(frame, tmp_path):
     assert r.exit_code == 1 and "--channel" in r.stderr
     r = invoke("compare", tmp_path / "rg.png", frame["ao"], "--channel", "B")
     assert r.exit_code == 0 and json.loads(r.stdout)["e_A"] < 0.5 / 255 + 1e-6
+
+
+def test_compare_an_rgba_exr_capture(frame, tmp_path):
+    """A float RGBA EXR, as a GPU port writes its AO target: equal channels read as one,
+    upside down with --flip-y, differing channels need --channel (an EXR channel name)."""
+    import OpenEXR
+    ao = np.load(frame["ao"]).astype(np.float32)
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    up = np.ascontiguousarray(ao[::-1])
+    with OpenEXR.File(hdr, {"R": up, "G": up, "B": up, "A": np.ones_like(up)}) as f:
+        f.write(str(tmp_path / "gpu.exr"))
+    r = invoke("compare", tmp_path / "gpu.exr", frame["ao"], "--flip-y")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["e_A"] < 1e-6
+    r = invoke("compare", tmp_path / "gpu.exr", frame["ao"])
+    assert json.loads(r.stdout)["e_A"] > 0.02 and "--flip-y" in r.stderr
+    other = np.ascontiguousarray(1.0 - ao)
+    with OpenEXR.File(hdr, {"R": other, "G": np.ascontiguousarray(ao)}) as f:
+        f.write(str(tmp_path / "two.exr"))
+    r = invoke("compare", tmp_path / "two.exr", frame["ao"])
+    assert r.exit_code == 1 and "--channel" in r.stderr
+    r = invoke("compare", tmp_path / "two.exr", frame["ao"], "--channel", "G")
+    assert r.exit_code == 0 and json.loads(r.stdout)["e_A"] < 1e-6
+
+
+def test_compare_reads_a_named_depth_channel_for_the_sky(frame, tmp_path):
+    """--gbuffer as a multilayer EXR with two view layers: --depth-channel picks one (the
+    error names the option otherwise); the depth options need --gbuffer."""
+    import OpenEXR
+    g = frame["g"]
+    z = np.where(np.isinf(g.depth), 1e10, g.depth).astype(np.float32)
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(hdr, {"A.Depth.Z": z, "B.Depth.Z": np.full_like(z, 3.0)}) as f:
+        f.write(str(tmp_path / "layers.exr"))
+    args = ("compare", frame["ao"], frame["ao"], "--gbuffer", tmp_path / "layers.exr",
+            "--camera", frame["dir"] / "cam.json")
+    r = invoke(*args)
+    assert r.exit_code == 1 and "several depth channels" in r.stderr
+    r = invoke(*args, "--depth-channel", "A.Depth.Z")
+    sky = np.isinf(g.depth[g.inner])
+    assert r.exit_code == 0 and json.loads(r.stdout)["pixels"] == int((~sky).sum())
+    r = invoke(*args, "--depth-channel", "B.Depth.Z")
+    assert json.loads(r.stdout)["pixels"] == sky.size
+    r = invoke("compare", frame["ao"], frame["ao"], "--depth-channel", "Z")
+    assert r.exit_code == 2 and "apply to --gbuffer" in r.output
 
 
 def test_compare_leaves_sky_out_by_default(frame, tmp_path):

@@ -392,3 +392,107 @@ def test_render_at_the_top_level(tmp_path):
                       size=(40, 30), progress=lambda d, t: rows.append(d))
     np.testing.assert_allclose(h.depth, g.depth, rtol=1e-6)
     assert rows[-1] == g.shape[0]
+
+
+# -- depth images in a bake -------------------------------------------------------------
+
+def _box_frames(tmp_path, n_frames=2):
+    """Multilayer EXRs with two view layers' depth (A, B), A's world-space normal pass and
+    Blender's 1e10 background, and their camera JSON with the placement."""
+    cam = PerspectiveCamera(20, 20, 10, 7)
+    d = np.full((14, 20), 5.0)
+    d[4:9, 6:12] = 4.0
+    d[:2, :3] = 1e10
+    n_view = np.zeros(d.shape + (3,))
+    n_view[...] = np.array([0.5, 0.3, 1.0]) / np.linalg.norm([0.5, 0.3, 1.0])  # tilted
+    view = look_at(np.array([3.0, 2.0, -4.0]), np.array([0.0, 0.5, 0.0]))
+    cam_to_world = np.linalg.inv(view)
+    n_world = n_view @ cam_to_world[:3, :3].T
+    src = tmp_path / "frames"
+    src.mkdir()
+    for i in range(n_frames):
+        chans = {f"A.Normal.{c}": n_world[..., j].astype(np.float32)
+                 for j, c in enumerate("XYZ")}
+        chans["A.Depth.Z"] = (d + 0.1 * i).astype(np.float32)
+        chans["B.Depth.Z"] = (d + 1.0).astype(np.float32)
+        write_exr_channels(src / f"f{i}.exr", chans)
+    cj = camera_file(tmp_path, {"fx": 20, "fy": 20, "cx": 10, "cy": 7,
+                                "camera_to_world": cam_to_world.tolist()})
+    return src, cj
+
+
+def test_bake_reads_depth_channels_background_and_normal_passes(tmp_path):
+    """`ssffao bake` takes the depth-image options of `ssffao ao`: --channel picks a view
+    layer's depth, --background the sky threshold, --normals a per-frame normal pass (a
+    {stem} template; here each multilayer EXR's own world-space pass); each frame equals
+    the API's AO of the same image, and a different option is a different frame for
+    --resume."""
+    from bakekit import rows_by_frame, run_cli
+    from ssffao.settings import Settings
+    src, cj = _box_frames(tmp_path)
+    base = (src, "--camera", cj, "--directions", 8, "--radius", 1.0, "--threads", 1,
+            "--no-progress")
+    # two view layers: ambiguous without --channel, and the error names the option
+    r = run_cli(*base, "--out", tmp_path / "o0")
+    assert r.exit_code == 1
+    _, by = rows_by_frame(tmp_path / "o0")
+    assert "several depth channels" in by["f0"]["error"] and "--channel" in by["f0"]["error"]
+    opts = ("--channel", "A.Depth.Z", "--normals", "{stem}.exr", "--normals-channel",
+            "A.Normal", "--normals-space", "world")
+    out = tmp_path / "o1"
+    r = run_cli(*base, *opts, "--out", out)
+    assert r.exit_code == 0, r.output
+    s = Settings(directions=8, radius=1.0)
+    for i in range(2):
+        g = sio.gbuffer_from_depth_image(src / f"f{i}.exr", cj, channel="A.Depth.Z",
+                                         normals=src / f"f{i}.exr", normals_channel="A.Normal",
+                                         normals_space="world")
+        np.testing.assert_array_equal(sio.load_ao(out / f"f{i}.npy"),
+                                      ssffao.ambient_occlusion(g, settings=s))
+    without = sio.gbuffer_from_depth_image(src / "f0.exr", cj, channel="A.Depth.Z")
+    assert np.abs(ssffao.ambient_occlusion(without, settings=s) - sio.load_ao(out / "f0.npy")).max() > 1e-3
+    # the same options resume; another channel or background is other work
+    r = run_cli(*base, *opts, "--out", out, "--resume")
+    assert r.exit_code == 0 and "0 done, 2 skipped" in r.output, r.output
+    r = run_cli(*base, *opts[2:], "--channel", "B.Depth.Z", "--out", out, "--resume")
+    assert r.exit_code == 0 and "2 done, 0 skipped" in r.output, r.output
+    r = run_cli(*base, *opts, "--background", 4.5, "--out", out, "--resume")
+    assert r.exit_code == 0 and "2 done, 0 skipped" in r.output, r.output
+    g = sio.gbuffer_from_depth_image(src / "f0.exr", cj, channel="A.Depth.Z", background=4.5,
+                                     normals=src / "f0.exr", normals_channel="A.Normal",
+                                     normals_space="world")
+    assert np.isinf(g.depth).sum() > 200    # the wall is sky now, the box is not
+    np.testing.assert_array_equal(sio.load_ao(out / "f0.npy"), ssffao.ambient_occlusion(g, settings=s))
+
+
+def test_bake_depth_options_are_checked_before_any_frame(tmp_path):
+    from bakekit import rows_by_frame, run_cli
+    src, cj = _box_frames(tmp_path)
+    base = (src, "--camera", cj, "--out", tmp_path / "out", "--directions", 8)
+    r = run_cli(*base, "--normals", "n.exr")
+    assert r.exit_code == 1 and "names one file for 2 depth images" in r.output
+    r = run_cli(*base, "--normals-channel", "A.Normal")
+    assert r.exit_code == 1 and "give normals too" in r.output
+    r = run_cli(*base, "--background", 0)
+    assert r.exit_code == 1 and "background" in r.output
+    r = run_cli("scene:courtyard", "--orbit-frames", 1, "--out", tmp_path / "o2",
+                "--channel", "Z")
+    assert r.exit_code == 1 and "apply to depth images" in r.output
+    r = run_cli(*base[:-4], "--out", tmp_path / "o3", "--directions", 8, "--channel",
+                "A.Depth.Z", "--normals", "{stem}.missing.exr", "--no-progress")
+    assert r.exit_code == 1
+    _, by = rows_by_frame(tmp_path / "o3")
+    assert "f0.missing.exr" in by["f0"]["error"], by["f0"]["error"]
+
+
+def test_ambient_occlusion_takes_threads_and_progress(demo_gbuffer):
+    """The one-call API takes ``threads=`` and ``progress=`` as compute_ao does (they once
+    fell into the settings' overrides, a TypeError)."""
+    s = ssffao.Settings(directions=4, radius=1.0)
+    calls = []
+    one = ssffao.ambient_occlusion(demo_gbuffer, settings=s, threads=1,
+                                   progress=lambda done, total: calls.append((done, total)))
+    np.testing.assert_array_equal(one, ssffao.ambient_occlusion(demo_gbuffer, settings=s))
+    assert calls == [(1, 2), (2, 2)]
+    with pytest.raises(ValueError, match="threads must be"):
+        ssffao.ambient_occlusion(demo_gbuffer, settings=s, threads=0)

@@ -164,6 +164,35 @@ def test_the_vectors_cli_exports_and_checks(tmp_path):
     assert r.exit_code != 0 and "no manifest.json" in r.output
 
 
+def test_the_vectors_commands_take_the_output_flags(tmp_path):
+    """`-q` prints nothing on success, `--json` one object on stdout (the problems in it
+    on failure, exit 1), like every other command."""
+    import json
+    runner = CliRunner()
+    gold = tmp_path / "gold"
+    r = runner.invoke(cli_main, ["vectors", "export", str(gold), "--case", "pit", "-q"])
+    assert r.exit_code == 0 and r.stdout == "" and r.stderr == ""
+    r = runner.invoke(cli_main, ["vectors", "export", str(gold), "--case", "pit", "--json"])
+    assert json.loads(r.stdout) == {"folder": str(gold), "cases": ["pit"]}
+    r = runner.invoke(cli_main, ["vectors", "check", str(gold), str(gold), "--case", "pit",
+                                 "--json", "--no-progress"])
+    assert r.exit_code == 0 and json.loads(r.stdout) == {"ok": True, "cases": ["pit"],
+                                                         "problems": []}
+    r = runner.invoke(cli_main, ["vectors", "check", str(gold), str(gold), "--case", "pit",
+                                 "-q"])
+    assert r.exit_code == 0 and r.stdout == ""
+    port = tmp_path / "port"
+    port.mkdir()
+    with np.load(gold / "pit.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    np.savez(port / "pit.npz", **dict(arrays, ao=np.zeros_like(arrays["ao"])))
+    r = runner.invoke(cli_main, ["vectors", "check", str(gold), str(port), "--case", "pit",
+                                 "--json"])
+    out = json.loads(r.stdout)
+    assert r.exit_code == 1 and out["ok"] is False and len(out["problems"]) == 1
+    assert "array 'ao'" in out["problems"][0] and r.stderr == ""
+
+
 # -- planted porting bugs -----------------------------------------------------------------
 
 @pytest.fixture(scope="module")

@@ -51,6 +51,20 @@ class Frame:
         Mesh frames: inner image ``(width, height)``.
     guard : float or (int, int), optional
         Mesh frames: guard band, a fraction of the inner size or ``(gx, gy)`` pixels.
+    depth_channel : str, optional
+        Depth frames: the EXR channel (or ``.npz`` member) of the depth (default: found by
+        name, :func:`ssffao.io.read_depth`).
+    background : float, optional
+        Depth frames: the depth at or beyond which a pixel is sky (default
+        :data:`ssffao.io.BLENDER_BACKGROUND`).
+    normals : str, optional
+        Depth frames: the normal pass (absolute path; it may be the depth image itself,
+        a multilayer EXR, with ``normals_channel``).
+    normals_channel : str, optional
+        Depth frames: the EXR layer of the normals.
+    normals_space : {"view", "world"}
+        Depth frames: the normal pass's space (world: rotated by the camera JSON's
+        ``camera_to_world``).
     """
 
     name: str
@@ -65,6 +79,11 @@ class Frame:
     vfov_deg: float | None = None
     size: tuple | None = None
     guard: object = None
+    depth_channel: str | None = None
+    background: float | None = None
+    normals: str | None = None
+    normals_channel: str | None = None
+    normals_space: str = "view"
 
     def load(self):
         """The frame's :class:`~ssffao.gbuffer.GBuffer` (read, converted or rendered)."""
@@ -72,8 +91,12 @@ class Frame:
             from ..gbuffer import load_gbuffer
             return load_gbuffer(self.source)
         if self.kind == "depth":
-            from ..io import gbuffer_from_depth_image
-            return gbuffer_from_depth_image(self.source, self.camera_json)
+            from ..io import BLENDER_BACKGROUND, gbuffer_from_depth_image
+            return gbuffer_from_depth_image(
+                self.source, self.camera_json, channel=self.depth_channel,
+                background=BLENDER_BACKGROUND if self.background is None else self.background,
+                normals=self.normals, normals_channel=self.normals_channel,
+                normals_space=self.normals_space)
         if self.kind == "mesh":
             from ..scenes.render import render_gbuffer
             mesh, radius = self.mesh_source()
@@ -100,7 +123,15 @@ class Frame:
 
     def render_key(self) -> dict:
         """What, besides the AO settings, determines this frame's outputs (mesh frames:
-        mesh sources, camera, size and guard band; nothing for file inputs)."""
+        mesh sources, camera, size and guard band; depth frames: how the image is read,
+        when not the defaults; nothing for G-buffers)."""
+        if self.kind == "depth":
+            how = {"channel": self.depth_channel, "background": self.background,
+                   "normals": (os.path.basename(self.normals) if self.normals else None),
+                   "normals_channel": self.normals_channel,
+                   "normals_space": self.normals_space if self.normals else None}
+            # the defaults keep the key a depth frame always had (an earlier bake resumes)
+            return {k: v for k, v in how.items() if v is not None}
         if self.kind != "mesh":
             return {}
         guard = list(self.guard) if isinstance(self.guard, (list, tuple)) else self.guard
@@ -184,7 +215,8 @@ def _image_kind(path: Path):
 
 
 def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320, 180),
-                    guard=0.1, out_dir=None, view_defaults: dict | None = None) -> list[Frame]:
+                    guard=0.1, out_dir=None, view_defaults: dict | None = None,
+                    depth_options: dict | None = None) -> list[Frame]:
     """The frames of a batch, in order (see the module docstring for the rules).
 
     Parameters
@@ -192,8 +224,9 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
     inputs : iterable of str or os.PathLike
         Files, folders, glob patterns, ``scene:NAME`` or ``shared:NAME``.
     camera : str, os.PathLike, list or dict, optional
-        A camera JSON for depth images, or a camera path (list of cameras or
-        ``{"orbit": ...}``, a file or its content) for a mesh.
+        A camera JSON for depth images, or a camera path (list of cameras, one camera
+        ``{"eye", "target", ...}`` or ``{"orbit": ...}``, a file or its content) for a
+        mesh.
     orbit : dict, optional
         An orbit for a mesh (keys of :func:`orbit_cameras`); not with a camera path.
     size : (int, int)
@@ -205,6 +238,13 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
     view_defaults : dict, optional
         ``vfov_deg`` and ``up`` for the cameras of a path or orbit that give none
         (before the scene's own and the built-in 60 degrees and ``[0, 1, 0]``).
+    depth_options : dict, optional
+        How depth images are read: ``channel``, ``background``, ``normals``,
+        ``normals_channel``, ``normals_space`` (the :class:`Frame` fields). ``normals``
+        is a path template: ``{stem}`` stands for each depth image's file name without
+        its extension, and a relative path is relative to the image's folder
+        (``"{stem}.exr"`` with ``normals_channel`` reads a multilayer EXR's own normal
+        pass); without ``{stem}`` it names one file, for a batch of one depth image.
 
     Returns
     -------
@@ -225,9 +265,9 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
         if _is_camera_path(obj):
             path_obj = camera
         elif isinstance(camera, (list, dict)):
-            raise ValueError("camera= as an object must be a camera path (a list of cameras "
-                             "or {\"orbit\": ...}); pass a camera JSON for depth images as a "
-                             "file")
+            raise ValueError("camera= as an object must be a camera path (a list of "
+                             "cameras, one {\"eye\", \"target\"} camera or {\"orbit\": "
+                             "...}); pass a camera JSON for depth images as a file")
         else:
             from ..io import read_camera_json
             read_camera_json(camera)  # validate once, before any frame runs
@@ -285,6 +325,16 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
         else:
             raise FileNotFoundError(f"input not found: {s}")
 
+    depth = _depth_options(depth_options)
+    n_depth = sum(kind == "depth" for kind, _ in images)
+    template = depth.pop("normals", None)
+    if template is not None and "{stem}" not in template and n_depth > 1:
+        raise ValueError(f"normals {template!r} names one file for {n_depth} depth images: "
+                         "use {stem} for each image's name (e.g. '{stem}.normals.exr')")
+    if depth and not n_depth or template is not None and not n_depth:
+        given = sorted(depth) + (["normals"] if template is not None else [])
+        raise ValueError(f"{', '.join(given)} apply to depth images, and the inputs hold "
+                         "none")
     frames: list[Frame] = []
     for kind, p in images:
         cam = None
@@ -295,8 +345,14 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
             if cam is None:
                 raise ValueError(f"depth image {p} needs a camera JSON: pass camera= "
                                  "(--camera CAM.json) or put a camera.json beside it")
+        extra = {}
+        if kind == "depth":
+            extra = dict(depth)
+            if template is not None:
+                extra["normals"] = os.path.abspath(
+                    p.parent / template.replace("{stem}", p.stem))
         frames.append(Frame(name=p.stem, index=len(frames), kind=kind, source=str(p),
-                            camera_json=cam))
+                            camera_json=cam, **extra))
 
     if meshes and scenes or len(scenes) > 1:
         raise ValueError("give one mesh per batch: mesh files (they concatenate) or one "
@@ -317,6 +373,39 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
                              f"{f.source} (frame names are file stems and must be unique)")
         seen[f.name] = f.source
     return frames
+
+
+def _depth_options(options) -> dict:
+    """The given depth-image options, checked (None: the default)."""
+    options = {k: v for k, v in (options or {}).items() if v is not None}
+    unknown = sorted(set(options) - {"channel", "background", "normals", "normals_channel",
+                                     "normals_space"})
+    if unknown:
+        raise ValueError(f"depth_options: unknown key(s) {', '.join(unknown)} (known: "
+                         "channel, background, normals, normals_channel, normals_space)")
+    out = {}
+    for key in ("channel", "normals_channel"):
+        if key in options:
+            if not isinstance(options[key], str) or not options[key]:
+                raise ValueError(f"depth_options {key} must be a non-empty string, got "
+                                 f"{options[key]!r}")
+            out["depth_channel" if key == "channel" else key] = options[key]
+    if "background" in options:
+        out["background"] = V.real(options["background"], "background", lo=0.0,
+                                   lo_open=True, finite=False)
+    if "normals" in options:
+        out["normals"] = os.fspath(options["normals"])
+    space = options.get("normals_space", "view")
+    if space not in ("view", "world"):
+        raise ValueError(f"normals_space must be 'view' or 'world', got {space!r}")
+    if "normals_space" in options:
+        if "normals" not in out:
+            raise ValueError("normals_space applies to a normal pass: give normals too")
+        out["normals_space"] = space
+    if "normals_channel" in out and "normals" not in out:
+        raise ValueError("normals_channel applies to a normal pass: give normals too "
+                         "(the depth image itself: '{stem}' plus its extension)")
+    return out
 
 
 def _mesh_frames(sources, path_obj, orbit, size, guard, view_defaults, *, start):
@@ -345,12 +434,9 @@ def _mesh_frames(sources, path_obj, orbit, size, guard, view_defaults, *, start)
     else:
         raise ValueError("a mesh needs a camera path (camera=, --camera PATH.json) or an "
                          "orbit (--orbit-frames ...)")
-    try:
-        width, height = (int(v) for v in size)
-    except (TypeError, ValueError):
-        raise ValueError(f"size must be (width, height), got {size!r}") from None
-    if width < 2 or height < 2:
-        raise ValueError(f"size must be at least 2 x 2, got {size!r}")
+    if isinstance(size, (str, bytes)) or not hasattr(size, "__len__") or len(size) != 2:
+        raise ValueError(f"size must be (width, height), got {size!r}")
+    width, height = (V.integer(v, f"size {n}", lo=2) for v, n in zip(size, ("width", "height")))
     if isinstance(guard, (list, tuple)):
         if len(guard) != 2:
             raise ValueError(f"guard must be a fraction or (gx, gy) >= 0, got {guard!r}")

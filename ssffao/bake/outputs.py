@@ -15,8 +15,9 @@ import contextlib
 import hashlib
 import os
 import re
-import tempfile
 from pathlib import Path
+
+from ..io.atomic import atomic_target
 
 __all__ = ["FORMATS", "output_names"]
 
@@ -51,19 +52,13 @@ def _write_hashed(path: Path, write) -> str:
 
     ``write`` (one of :mod:`ssffao.io`'s writers, which pick the format by the extension
     and write atomically themselves) fills a temporary file of a random name beside
-    ``path``; its bytes are hashed before that file is renamed over ``path``. So the
-    checksum is of this call's own bytes, whoever else writes ``path`` meanwhile.
+    ``path`` (:func:`ssffao.io.atomic.atomic_target`, keeping the extension); its bytes
+    are hashed before that file is renamed over ``path``. So the checksum is of this
+    call's own bytes, whoever else writes ``path`` meanwhile.
     """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name[:100]}.",
-                               suffix=f".tmp{path.suffix}")
-    os.close(fd)
-    try:
+    with atomic_target(path, keep_extension=True) as tmp:
         write(tmp)
         digest = _file_sha256(tmp)
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.remove(tmp)
     return digest
 
 
@@ -133,8 +128,9 @@ def _clean_temporaries(out_dir: Path) -> list[str]:
 
 
 def _inputs(frame) -> list[str]:
-    """The files ``frame`` reads: its image or G-buffer, camera JSON or mesh files."""
-    return [p for p in (frame.source, frame.camera_json, *frame.mesh)
+    """The files ``frame`` reads: its image or G-buffer, camera JSON, normal pass or mesh
+    files."""
+    return [p for p in (frame.source, frame.camera_json, frame.normals, *frame.mesh)
             if p and not p.startswith(("scene:", "shared:"))]
 
 

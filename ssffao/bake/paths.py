@@ -97,7 +97,8 @@ def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
 
 
 def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]:
-    """Cameras of a camera path: a JSON list of cameras or an ``{"orbit": {...}}``.
+    """Cameras of a camera path: a JSON list of cameras, an ``{"orbit": {...}}``, or one
+    camera ``{"eye", "target", "up"?, "vfov_deg"?}`` (one frame).
 
     Parameters
     ----------
@@ -123,9 +124,12 @@ def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]
         obj = read_json(path_or_obj, "camera path")
     defaults = dict(defaults or {})
     try:
+        if _is_one_camera(obj):
+            obj = [obj]                              # one camera: a path of one frame
         if isinstance(obj, dict):
             if "orbit" not in obj:
-                raise ValueError("a camera path is a list of cameras or {\"orbit\": {...}}")
+                raise ValueError("a camera path is a list of cameras, {\"orbit\": {...}} or "
+                                 "one camera {\"eye\": ..., \"target\": ...}")
             extra = sorted(k for k in obj if k != "orbit" and not k.startswith("_"))
             if extra:
                 raise ValueError(f"unknown key(s) {', '.join(map(repr, extra))} beside 'orbit'")
@@ -154,8 +158,21 @@ def read_camera_path(path_or_obj, *, defaults: dict | None = None) -> list[dict]
         raise ValueError(f"{where}: {exc}") from None
 
 
+_ONE_CAMERA = {"eye", "target", "up", "vfov_deg"}
+
+
+def _is_one_camera(obj) -> bool:
+    """One mesh camera ``{"eye", "target", "up"?, "vfov_deg"?}`` and nothing else (a depth
+    image's camera JSON may hold a look-at too, but always with its intrinsics)."""
+    return (isinstance(obj, dict) and "eye" in obj and "target" in obj
+            and {k for k in obj if not k.startswith("_")} <= _ONE_CAMERA)
+
+
 def _is_camera_path(obj) -> bool:
-    return isinstance(obj, list) or (isinstance(obj, dict) and "orbit" in obj)
+    """A camera path for a mesh: a list of cameras, ``{"orbit": ...}``, or one camera
+    (:func:`_is_one_camera`: a path of one frame)."""
+    return isinstance(obj, list) or (isinstance(obj, dict) and "orbit" in obj) or (
+        _is_one_camera(obj))
 
 
 def _scene_defaults(spec) -> dict:

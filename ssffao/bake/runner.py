@@ -159,7 +159,8 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
          progress: bool = True, camera=None, orbit: dict | None = None, size=(320, 180),
          guard=0.1, view_defaults: dict | None = None, fmt: str = "npy",
          auto_radius: bool = False, threads: int | None = None, rays: int = DEFAULT_RAYS,
-         seed: int = 0, bent_normals: bool = False) -> list[dict]:
+         seed: int = 0, bent_normals: bool = False,
+         depth_options: dict | None = None) -> list[dict]:
     """Bake AO for every frame of ``inputs`` into ``out_dir``.
 
     Parameters
@@ -185,7 +186,7 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
         for this call.
     progress : bool
         Show a progress bar (frames done, rate, ETA) on stderr.
-    camera, orbit, size, guard, view_defaults
+    camera, orbit, size, guard, view_defaults, depth_options
         See :func:`discover_frames`.
     fmt : {"npy", "exr"}
         Format of the float AO files.
@@ -233,7 +234,8 @@ def bake(inputs, out_dir, *, settings: Settings | None = None, method: str = "ss
         frames = inputs
     else:
         frames = discover_frames(inputs, camera=camera, orbit=orbit, size=size, guard=guard,
-                                 out_dir=out, view_defaults=view_defaults)
+                                 out_dir=out, view_defaults=view_defaults,
+                                 depth_options=depth_options)
     read = _input_index(p for f in frames for p in _inputs(f))
     for f in frames:
         _check_frame(f, method, out, read)
