@@ -78,8 +78,8 @@ def mark_compiled(method: str) -> None:
 
 def configure() -> None:
     # OpenMP threads that spin while idle steal the cores from everything else on a small
-    # machine (a tiny frame on a loaded 2-core machine ran over ten times slower with
-    # spinning threads than with passive waiting); a user's own setting wins.
+    # machine (docs/performance.md, "Threads", has the measurement); a user's own setting
+    # wins.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     if os.environ.get("NUMBA_CACHE_DIR"):
         return

@@ -78,8 +78,8 @@ class Settings:
         How a wide piece of a raised interval is integrated: for the rational falloff,
         exactly in closed form (default; one ``atan2`` and one ``log1p`` a piece), or by
         the midpoint rule with ``quadrature`` nodes (every other falloff always uses the
-        midpoint rule). The two differ by the midpoint rule's error, about 2e-4 in A
-        on average with 4 nodes, and take the same time on a CPU (docs/performance.md).
+        midpoint rule). The two differ by the midpoint rule's error; docs/performance.md
+        gives that difference and the time of each.
     falloff_distance : {"segment", "endpoint"}
         Distance at which a raised horizon interval evaluates the falloff: exact
         distance along each ray to the segment between the previous and the new sample,

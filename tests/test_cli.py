@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+import ssffao
 from ssffao.cli import main
 
 
@@ -129,6 +130,36 @@ def test_ao_of_a_blender_exr_with_a_camera(frame, image):
     assert "intrinsics form" in r.stderr and "sky" in r.stderr
     # the same frame as the G-buffer gives the same AO (the EXR holds float32 depth)
     np.testing.assert_allclose(np.load(out), np.load(frame["ao"]), atol=1e-3)
+
+
+def test_ao_of_a_depth_image_with_channel_and_background(frame, tmp_path):
+    """`ao --channel` picks one of two view layers' depth (the error names the option
+    without it); `--background` moves the sky threshold: the wall beyond it is sky
+    (visibility 1, not a receiver) and the rest equals the G-buffer whose sky it is."""
+    import OpenEXR
+    g = frame["g"]
+    z = np.where(np.isinf(g.depth), 1e10, g.depth).astype(np.float32)
+    hdr = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with OpenEXR.File(hdr, {"A.Depth.Z": z, "B.Depth.Z": z + 1}) as f:
+        f.write(str(tmp_path / "layers.exr"))
+    cam = frame["dir"] / "cam.json"
+    args = ("ao", tmp_path / "layers.exr", "--camera", cam, "--radius", "3")
+    r = invoke(*args, "--out", tmp_path / "x.npy")
+    assert r.exit_code == 1 and "--channel" in r.stderr
+    r = invoke(*args, "--channel", "A.Depth.Z", "--out", tmp_path / "a.npy")
+    assert r.exit_code == 0, r.output
+    finite = z[np.isfinite(g.depth)]
+    cut = float(np.quantile(finite, 0.7))
+    r = invoke(*args, "--channel", "A.Depth.Z", "--background", str(cut), "--out",
+               tmp_path / "b.npy")
+    assert r.exit_code == 0, r.output
+    from ssffao.gbuffer import GBuffer
+    d = np.where(z >= cut, np.inf, z).astype(np.float64)
+    expected = ssffao.ambient_occlusion(GBuffer(d, g.camera, g.gx, g.gy),
+                                        settings=ssffao.Settings(radius=3.0))
+    b = np.load(tmp_path / "b.npy")
+    np.testing.assert_array_equal(b, expected)
+    assert (b == 1).sum() > (np.load(tmp_path / "a.npy") == 1).sum()
 
 
 def test_depth_image_needs_a_camera(frame, tmp_path):

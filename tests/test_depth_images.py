@@ -249,6 +249,12 @@ def test_k_matrix_and_pixel_centres(tmp_path):
     ({"hfov_deg": 90, "width": 10, "height": 8}, "field of view", "perspective"),
     ({"sx": 0.1, "sy": 0.1, "cx": 5, "cy": 5}, "orthographic intrinsics", "orthographic"),
     ({"ortho_scale": 8, "width": 10, "height": 8}, "extent", "orthographic"),
+    # an OpenGL projection tells the kind itself: perspective (last row 0 0 -1 0) ...
+    ({"projection": [[1.0, 0, 0, 0], [0, 1.25, 0, 0], [0, 0, -1.02, -0.202], [0, 0, -1, 0]],
+      "width": 10, "height": 8}, "projection", "perspective"),
+    # ... or orthographic (last row 0 0 0 1)
+    ({"projection": [[0.2, 0, 0, 0], [0, 0.25, 0, 0], [0, 0, -0.02, -1.02], [0, 0, 0, 1]],
+      "width": 10, "height": 8}, "projection", "orthographic"),
 ])
 def test_type_is_optional_where_the_form_says_it(tmp_path, obj, form, kind):
     c = cam_of(tmp_path, obj)

@@ -42,9 +42,8 @@ from .nearfield import near_march
 from .proxy import build_packed, n_levels, sweep_grid
 from .receivers import receivers
 from .schedule import near_end_int
-from .sheet import sheet_constants, sheet_param
-from .skips import (level_cap, reach_own, reach_ranges, sky_ranges, window_reach,
-                    window_slope, _receiver_reach)
+from .sheet import sheet_constants, kernel_sheet
+from .skips import proxy_ranges, reach_own, window_reach, window_slope
 from .slices import (PREV_NONE, PREV_POINT, _slice_weights, bent_moment, ray_xy,
                      receiver_frame, start_horizon, t_axis_jit)
 
@@ -200,7 +199,51 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
     The far field is ours when ``px`` is a proxy, point samples (mipmap, sparse) when
     ``pyr`` is a pyramid, and none (dense) when both are None: Numba drops the branch
     of an argument that is None before it compiles, so each method compiles only its
-    own far field, the first time it runs."""
+    own far field, the first time it runs.
+
+    Parameters
+    ----------
+    mc : MarchC
+        The march settings (:func:`~ssffao.fast.constants.march_constants`).
+    cam : CameraC
+        The camera (:func:`~ssffao.fast.constants.camera_constants`).
+    fo : FalloffC
+        The falloff (:func:`~ssffao.fast.constants.falloff_constants`).
+    sh : SheetC
+        The sheet ``q`` of the whole buffer (:func:`~ssffao.fast.sheet.sheet_constants`).
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    ds : (n,) float64
+        Each receiver's depth (view units).
+    nrm : (n, 3) float64
+        Each receiver's unit view-space normal.
+    order : (n,) int64
+        Receiver indices in sweep-line order (:func:`_line_order`).
+    dir_pos, dir_neg : DirC
+        Half-directions ``k`` and ``k + N/2`` (:func:`~ssffao.fast.constants.direction_constants`).
+    px : ProxyC or None
+        Ours: the packed proxy of orientation ``k`` (:func:`~ssffao.fast.proxy.build_packed`).
+    pyr : PyramidC or None
+        Mipmap and sparse: the depth pyramid (sparse: an empty one).
+    line0 : int
+        Sweep-grid index of the orientation's first line.
+    c_i : float
+        ``d rho / d line`` of the orientation (:func:`_c_i`), for the reach skip.
+    slope : float
+        The sector window's growth bound of the reach skip
+        (:func:`~ssffao.fast.skips.window_slope`).
+    q_first, q_step : float
+        ``q`` of line 0 and its change per line (:func:`_line_q`; 0 for orthographic).
+    s_lo, s_hi : int
+        The sweep grid's first and one-past-last step.
+    weights : (n,) float64
+        ``W_k`` of each receiver (radians).
+    out_total, out_far : (n,) float64
+        Accumulated ``sum_k W_k (I_k + I_{k+K})`` and its far-field part (in place).
+    out_bent : (n, 3) or (1, 3) float64
+        The bent normals' view-space moments (in place; used with ``mc.bent``).
+    stats : (n_blocks, len(_STATS)) int64
+        Work counters per block (in place)."""
     n = order.shape[0]
     n_blocks = (n + _BLOCK - 1) // _BLOCK
     near_field = mc.method == M_DENSE or not mc.far_only
@@ -333,7 +376,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     n_rec = len(rec)
     n = settings.directions
     cam = camera_constants(gbuffer.camera)
-    q = sheet_param(gbuffer.depth, cam.persp)
+    q = kernel_sheet(gbuffer.depth, cam.persp)
     sh = sheet_constants(q, cam.persp)
     h, w = gbuffer.shape
     f = settings.falloff_fn
@@ -380,27 +423,9 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         s_hi = grid.m0 + grid.n_steps
         mck = mc
         if method == "ssffao":
-            m_range = None
-            if reach < math.inf and n_rec:
-                thx, thy, tlen = t_axis_jit(cam, alpha_k)
-                r_win = np.empty(n_rec)
-                _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k,
-                                grid.n_lines, c_i, slope, mc.hw_scale, mc.b0, reach, q_first,
-                                q_step, s_lo, s_hi, line_of, r_win)
-                r_max = float(r_win.max())
-                if math.isfinite(r_max):
-                    top = level_cap(r_max, settings.b0, mc.ratio, levels_all)
-                    mck = mc._replace(n_levels=top + 1)
-                    extra = settings.b0 << top
-                    s_p = (cols + 0.5) * ca_k + (rows + 0.5) * sa_k
-                    hmax = int(math.ceil(mc.hw_scale * ((r_max + extra) * 2 / (2 - mc.ratio)
-                                                        + settings.b0) / 2)) + 2
-                    m_range = reach_ranges(grid, line_of, s_p, r_win, extra, hmax)
-            if settings.skip_sky:
-                lo, hi = sky_ranges(grid, gbuffer.depth)
-                if m_range is not None:
-                    lo, hi = np.maximum(lo, m_range[0]), np.minimum(hi, m_range[1])
-                m_range = (lo, hi)
+            mck, m_range = proxy_ranges(cam, mc, grid, gbuffer.depth, alpha_k, rows, cols, ds,
+                                        nrm, line_of, c_i, slope, q_first, q_step,
+                                        settings.skip_sky)
             steps_total += grid.n_lines * grid.n_steps
             steps_built += (int(np.maximum(m_range[1] - m_range[0], 0).sum())
                             if m_range is not None else grid.n_lines * grid.n_steps)
@@ -443,46 +468,3 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
                proxy_steps_built=steps_built, proxy_steps_skipped=steps_total - steps_built,
                stopped_converged=0, seconds={k: round(v, 4) for k, v in clock.items()})
     return ObscuranceResult(a, a_far, sky, out, bent=bent_img)
-
-
-def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
-    """The reach skip's distances for orientation ``k``, per receiver and sense, as the
-    kernels compute them: for checking the skip against the reference's slow predicates
-    (:mod:`ssffao.reference.skips`), not used by :func:`ambient_obscurance`.
-
-    Returns ``(gbuffer, reach, rows, cols, t_reach, r_win)`` on the unit-scaled buffer
-    (:func:`ssffao.gbuffer.unit_scale`, as the kernels see it): ``reach`` the falloff's
-    support there (``inf``: the skip does not apply), receiver pixels ``rows, cols``, and
-    per receiver for senses ``+1, -1`` (shape ``(n, 2)``) ``t_reach`` (own line,
-    :func:`~ssffao.fast.skips.reach_own`) and ``r_win`` (sector windows,
-    :func:`~ssffao.fast.skips.window_reach`), pixels from the receiver."""
-    gbuffer, settings = unit_scale(gbuffer, settings)
-    rec = receivers(gbuffer)
-    f = settings.falloff_fn
-    reach = float(f.support) if f.finite_support else math.inf
-    cam = camera_constants(gbuffer.camera)
-    levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
-    mc = march_constants(settings, METHOD_CODES["ssffao"], levels_all, reach)
-    alpha_k = directions(settings.directions)[k]
-    grid = sweep_grid(gbuffer.shape, alpha_k)
-    ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)
-    thx, thy, tlen = t_axis_jit(cam, alpha_k)
-    c_i = _c_i(gbuffer.camera, alpha_k)
-    slope = window_slope(tlen, c_i, mc.hw_scale, mc.ratio)
-    q_first, q_step = _line_q(gbuffer.camera, alpha_k, grid)
-    s_lo, s_hi = grid.m0, grid.m0 + grid.n_steps
-    n = len(rec)
-    t_reach = np.empty((n, 2))
-    r_win = np.empty((n, 2))
-    for i in range(n):
-        u, v = rec.cols[i] + 0.5, rec.rows[i] + 0.5
-        line = int(math.floor(-u * sa_k + v * ca_k)) - grid.line0
-        s_p = u * ca_k + v * sa_k
-        for j, sense in enumerate((1.0, -1.0)):
-            rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v,
-                                             float(rec.depth[i]), *map(float, rec.normal[i]))
-            t_reach[i, j] = reach_own(fr, rho0, kappa, tlen, cam.persp, reach)
-            r_win[i, j] = window_reach(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope,
-                                       mc.hw_scale, mc.b0, s_p, sense, line, grid.n_lines,
-                                       q_first, q_step, s_lo, s_hi)
-    return gbuffer, reach, rec.rows, rec.cols, t_reach, r_win

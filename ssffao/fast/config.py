@@ -16,9 +16,9 @@
   per signature. ``IR_INLINE`` functions are merged into their callers by Numba
   (``inline="always"``), which copies their intermediate representation -- with every
   helper merged into them -- at each call site: that costs nothing to compile
-  separately, but grows with the product of size and call sites, and took most of the
-  first run's compile time when the nested helpers of the raise integral were merged
-  this way. So ``IR_INLINE`` is for small leaves and for a march body with a single
+  separately, but grows with the product of size and call sites (docs/performance.md,
+  "Cold compile", measured it when the nested helpers of the raise integral were merged
+  this way). So ``IR_INLINE`` is for small leaves and for a march body with a single
   caller, whose helpers are ``INLINE`` or ``JIT`` calls.
 """
 

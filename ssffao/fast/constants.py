@@ -90,10 +90,10 @@ def march_constants(settings, method_code: int, n_levels: int, reach: float,
     """``MarchC`` of ``settings`` for one method: ``n_levels`` LOD levels in use, ``reach``
     the support of the reach skip (``inf``: off), ``bent`` whether the bent normals are
     computed."""
-    from .slices import quadrature_depth
+    from ..reference.schedule import far_ratio
+    from ..reference.slices import quadrature_depth
     n = settings.directions
-    return MarchC(int(method_code), int(settings.b0), int(n_levels),
-                  settings.far_spacing * 2 * math.pi / n,
+    return MarchC(int(method_code), int(settings.b0), int(n_levels), far_ratio(settings),
                   settings.sector_scale * 2 * math.pi / n,
                   float(settings.lod_split) if settings.lod else 0.0,
                   float(settings.near_radius),

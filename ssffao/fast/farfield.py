@@ -60,9 +60,36 @@ def far_march(fr, hc, hs, qa, qb, kind, px, dirc, mc, fo, persp, rho0, kappa, s_
     """March the proxy ``px`` of the receiver's orientation from boundary ``x`` (an integer
     multiple of ``B0``) along ``dirc.sigma``, continuing the near field's state.
 
-    ``line``: the receiver's sweep line; ``rho0, kappa``: its in-plane ray; ``r_reach``:
-    the reach skip's distance (:func:`ssffao.fast.skips.reach_window`; ``inf``: off):
-    the first bin starting at least this far from the receiver is the last one taken.
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame ``(pa, pb, va, vb, ta, tb, c, s)`` (module docstring of
+        :mod:`ssffao.fast.slices`).
+    hc, hs : float
+        The horizon's unit vector in the ``(V, t)`` frame.
+    qa, qb : float
+        The previous sample (slice plane), of kind ``kind`` (``PREV_*``).
+    px : ProxyC
+        The packed proxy of the orientation (:func:`~ssffao.fast.proxy.build_packed`).
+    dirc : DirC
+        The half-direction (sense ``sigma``, ``|T|``, ...).
+    mc : MarchC
+        The march settings (levels, ``B0``, window scale, split, quadrature).
+    fo : FalloffC
+        The falloff.
+    persp : bool
+        Perspective camera.
+    rho0, kappa : float
+        The receiver's in-plane ray.
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+    line : int
+        The receiver's sweep line (0-based in the grid).
+    x : int
+        The far field's first bin boundary (steps; :func:`~ssffao.fast.schedule.near_end_int`).
+    r_reach : float
+        The reach skip's distance (:func:`ssffao.fast.skips.window_reach`; ``inf``: off):
+        the first bin starting at least this far from the receiver is the last one taken.
 
     Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop, m_v, m_t, tests,
     skipped)``; ``stop`` is 1 when the reach skip ended the march, else 0; ``m_v, m_t``:

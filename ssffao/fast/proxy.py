@@ -28,7 +28,7 @@ from .config import IR_INLINE, JIT, PARALLEL
 from .constants import M_SSFFAO, camera_constants, march_constants
 from .memory import address, load_f64
 from .schedule import split_windows
-from .sheet import sample_sheet, sheet_constants, sheet_param
+from .sheet import sample_sheet, sheet_constants, kernel_sheet
 from .slices import ray_xy, t_axis_jit
 
 __all__ = ["SweepGrid", "ProxyLevel", "Proxy", "ProxyC", "sweep_grid", "n_levels",
@@ -293,7 +293,7 @@ def _build(gbuffer: GBuffer, settings: Settings, grid: SweepGrid, level_count: i
            q=None):
     cam = camera_constants(gbuffer.camera)
     if q is None:
-        q = sheet_param(gbuffer.depth, cam.persp)
+        q = kernel_sheet(gbuffer.depth, cam.persp)
     off, nb, k0 = _level_layout(grid, settings.b0, level_count)
     total = int(nb.sum())
     points = np.empty((grid.n_lines, total, 2))

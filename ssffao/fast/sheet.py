@@ -19,7 +19,7 @@ from ..constants import HULL_TOL
 from .config import IR_INLINE, JIT
 from .memory import address, load_f64
 
-__all__ = ["SheetC", "sheet_param", "sheet_constants", "sample_sheet", "on_hull"]
+__all__ = ["SheetC", "kernel_sheet", "sheet_constants", "sample_sheet", "on_hull"]
 
 SheetC = namedtuple("SheetC", [
     "q",         # address of the (h, w) float64 sheet parameter, row-major
@@ -28,7 +28,7 @@ SheetC = namedtuple("SheetC", [
 ])
 
 
-def sheet_param(depth, perspective: bool) -> np.ndarray:
+def kernel_sheet(depth, perspective: bool) -> np.ndarray:
     """The kernels' ``q`` buffer (C-contiguous float64): ``1/d`` or ``d``, sky ``-1``.
 
     Finite depths give the values of :func:`ssffao.geometry.sheet_param`; sky differs on
@@ -45,7 +45,7 @@ def sheet_param(depth, perspective: bool) -> np.ndarray:
 
 
 def sheet_constants(q: np.ndarray, perspective: bool) -> SheetC:
-    """``SheetC`` of a ``q`` buffer of :func:`sheet_param` (keep ``q`` alive while it is
+    """``SheetC`` of a ``q`` buffer of :func:`kernel_sheet` (keep ``q`` alive while it is
     used)."""
     h, w = q.shape
     return SheetC(address(q, np.float64), int(h), int(w), bool(perspective))

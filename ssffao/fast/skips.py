@@ -44,7 +44,7 @@ from .schedule import _rises, half_width
 from .slices import receiver_frame
 
 __all__ = ["reach_own", "reach_window", "window_slope", "sky_ranges", "reach_ranges",
-           "level_cap"]
+           "level_cap", "proxy_ranges"]
 
 
 @numba.njit(**JIT)
@@ -237,7 +237,7 @@ def reach_ranges(grid, line_of, s_p, r_win, r_cap_extra, hmax):
     np.maximum.at(hi, line_of, s_p + r_win + r_cap_extra)
     big = 1e300
     # a window wider than the grid covers it all (and scipy's filters allocate per
-    # window element: a half-width of 1e9 lines once took minutes)
+    # window element: an unbounded half-width would allocate that many)
     size = 2 * int(min(hmax, n)) + 3
     lo = minimum_filter1d(np.where(np.isfinite(lo), lo, big), size, mode="constant", cval=big)
     hi = maximum_filter1d(np.where(np.isfinite(hi), hi, -big), size, mode="constant", cval=-big)
@@ -245,3 +245,44 @@ def reach_ranges(grid, line_of, s_p, r_win, r_cap_extra, hmax):
     m_lo = np.where(none, 0, np.maximum(np.floor(lo) - 1, grid.m0)).astype(np.int64)
     m_hi = np.where(none, 0, np.minimum(np.ceil(hi) + 1, grid.m0 + grid.n_steps)).astype(np.int64)
     return m_lo, m_hi
+
+
+def proxy_ranges(cam, mc, grid, depth, alpha_k, rows, cols, ds, nrm, line_of, c_i, slope,
+                 q_first, q_step, skip_sky: bool):
+    """What the skips leave of orientation ``alpha_k``'s proxy: ``(mc', m_range)``.
+
+    With the reach skip on (``mc.reach`` finite), each receiver's sector-window reach
+    (:func:`_receiver_reach`) caps the LOD levels (``mc'.n_levels``, :func:`level_cap`)
+    and the steps of each line (:func:`reach_ranges`); with ``skip_sky`` the steps whose
+    sheet sample touches no finite pixel are left out too (:func:`sky_ranges`).
+    ``m_range`` is ``(lo, hi)``, the first and one-past-last step to build per line
+    (``(n_lines,)`` int64 each), or None (build every step); ``mc'`` is ``mc`` where no
+    level is capped. The receivers (``rows, cols`` pixels, depth ``ds``, normals ``nrm``,
+    sweep line ``line_of``) are those the sampling kernel marches."""
+    from .slices import t_axis_jit
+    mck, m_range = mc, None
+    reach = mc.reach
+    n_rec = rows.shape[0]
+    if reach < math.inf and n_rec:
+        ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)
+        thx, thy, tlen = t_axis_jit(cam, alpha_k)
+        s_lo, s_hi = grid.m0, grid.m0 + grid.n_steps
+        r_win = np.empty(n_rec)
+        _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k, grid.n_lines,
+                        c_i, slope, mc.hw_scale, mc.b0, reach, q_first, q_step, s_lo, s_hi,
+                        line_of, r_win)
+        r_max = float(r_win.max())
+        if math.isfinite(r_max):
+            top = level_cap(r_max, mc.b0, mc.ratio, mc.n_levels)
+            mck = mc._replace(n_levels=top + 1)
+            extra = mc.b0 << top
+            s_p = (cols + 0.5) * ca_k + (rows + 0.5) * sa_k
+            hmax = int(math.ceil(mc.hw_scale * ((r_max + extra) * 2 / (2 - mc.ratio)
+                                                + mc.b0) / 2)) + 2
+            m_range = reach_ranges(grid, line_of, s_p, r_win, extra, hmax)
+    if skip_sky:
+        lo, hi = sky_ranges(grid, depth)
+        if m_range is not None:
+            lo, hi = np.maximum(lo, m_range[0]), np.minimum(hi, m_range[1])
+        m_range = (lo, hi)
+    return mck, m_range

@@ -20,21 +20,13 @@ import numpy as np
 from ..falloff import RATIONAL, TABLE, falloff_named, table_position
 # the constants both paths use (the reference defines them with their reasons)
 from ..reference.slices import (CLIP_EPS, EDGE_EPS, K2_NEGLIGIBLE, NARROW_SIN, PREV_NONE,
-                                PREV_POINT, PREV_SKIRT)
+                                PREV_POINT, PREV_SKIRT, quadrature_depth)
 from .config import INLINE, JIT, PARALLEL
 from .memory import load_f64
 
 __all__ = ["quadrature_depth", "receiver_frame",
            "start_horizon", "above_horizon", "raise_interval", "slice_weights",
            "PREV_NONE", "PREV_POINT", "PREV_SKIRT"]
-
-
-def quadrature_depth(nodes: int) -> int:
-    """Halvings of a composite midpoint rule with ``nodes`` nodes (a power of 2)."""
-    depth = int(nodes).bit_length() - 1
-    if 1 << depth != nodes:
-        raise ValueError(f"quadrature nodes must be a power of 2, got {nodes}")
-    return depth
 
 
 @numba.njit(**JIT)
@@ -120,7 +112,7 @@ def _atan_pos(x):
 @numba.njit(**INLINE)
 def _atan2_upper(y, x):
     """``atan2(y, x)`` for ``y >= 0`` from :func:`_atan_pos` (within a few ulp of the C
-    library's ``atan2``, about two thirds of its time)."""
+    library's ``atan2``, and faster: no argument reduction of its own)."""
     if x > 0.0:
         return _atan_pos(y / x)
     if x < 0.0:
@@ -139,8 +131,8 @@ def _atan2(y, x):
 def _log1p(y):
     """``log(1 + y)`` for ``y > -1`` from one ``log``: ``log(u) y / (u - 1)`` with
     ``u = 1 + y`` rounded corrects the rounding of ``u`` (D. Goldberg, "What every computer
-    scientist should know about floating-point arithmetic", 1991, theorem 4), at less
-    than half the time of the C library's ``log1p``."""
+    scientist should know about floating-point arithmetic", 1991, theorem 4): one ``log``
+    and a division, cheaper than the C library's ``log1p``."""
     u = 1.0 + y
     if u == 1.0:
         return y
@@ -214,36 +206,38 @@ def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
     k2 = hk * hk * ie2
     if k2 > K2_NEGLIGIBLE:
         return 0.0
-    ca = uac * ec + uas * es               # cos psi, sin psi at both ends, times |e|
-    sa = ec * uas - es * uac
-    cb = ubc * ec + ubs * es
-    sb = ec * ubs - es * ubc
+    cos_a = uac * ec + uas * es            # cos psi, sin psi at both ends, times |e|
+    sin_a = ec * uas - es * uac
+    cos_b = ubc * ec + ubs * es
+    sin_b = ec * ubs - es * ubc
     sw = uac * ubs - uas * ubc             # sin(w)
     if k2 <= 1.0:
         ir = math.sqrt(k2 / (1.0 + k2))
         # the first argument is >= 0 (sin w > 0)
-        j = w - ir * _atan2_upper(ir * sw * n2, ir * ir * (ca * cb) + sa * sb)
+        j = w - ir * _atan2_upper(ir * sw * n2, ir * ir * (cos_a * cos_b) + sin_a * sin_b)
     else:
         r = math.sqrt(1.0 + 1.0 / k2)
         eps = (1.0 / k2) / (r + 1.0)
-        xa, xb = ca * ca + r * (sa * sa), cb * cb + r * (sb * sb)
-        pa, pb = sa * ca, sb * cb
-        j = (eps * w - _atan2(eps * (pb * xa - pa * xb), xa * xb + eps * eps * (pa * pb))) / r
-    int_s = (w - (ca * cb - sa * sb) * ie2 * sw) / 2
-    d_s = sw * ((sa * cb + ca * sb) * ie2)
+        xa, xb = cos_a * cos_a + r * (sin_a * sin_a), cos_b * cos_b + r * (sin_b * sin_b)
+        prod_a, prod_b = sin_a * cos_a, sin_b * cos_b
+        j = (eps * w - _atan2(eps * (prod_b * xa - prod_a * xb),
+                              xa * xb + eps * eps * (prod_a * prod_b))) / r
+    int_s = (w - (cos_a * cos_b - sin_a * sin_b) * ie2 * sw) / 2
+    d_s = sw * ((sin_a * cos_b + cos_a * sin_b) * ie2)
     i_cos = (1.0 + 2.0 * k2) * j - 2.0 * int_s
     if k2 > 1.0:
-        i_sin = d_s - k2 * _log1p(d_s / (sa * sa * ie2 + k2))
+        i_sin = d_s - k2 * _log1p(d_s / (sin_a * sin_a * ie2 + k2))
     elif k2 > 0.0:
         # k^2 <= 1: the rounding of 1 + y costs at most k^2 ulp here, no correction needed;
         # where S_b is near 0 (a piece ending along the line) 1 + y = (S_b + k^2) /
         # (S_a + k^2) comes from S_b itself: Delta S cancels S_a there, and a 1 + y rounded
         # to 0 or below gave inf or nan
-        y = d_s / (sa * sa * ie2 + k2)
+        y = d_s / (sin_a * sin_a * ie2 + k2)
         if y > -0.5:
             i_sin = d_s - k2 * math.log(1.0 + y)
         else:
-            i_sin = d_s - k2 * math.log((sb * sb * ie2 + k2) / (sa * sa * ie2 + k2))
+            i_sin = d_s - k2 * math.log((sin_b * sin_b * ie2 + k2)
+                                        / (sin_a * sin_a * ie2 + k2))
     else:
         i_sin = d_s
     cos2p = (ec * ec - es * es) * ie2

@@ -41,9 +41,9 @@ from ..gbuffer import GBuffer, unit_scale
 from ..settings import Settings
 from .dense import march_samples, march_stencil
 from .proxy import build_proxy, sweep_grid
-from .schedule import near_field_end
+from .schedule import far_ratio, level_rises, near_field_end
 from .slices import (PREV_NONE, PREV_POINT, PREV_SKIRT, directions, orientation_of,
-                     plane_coords, receiver_frame, slice_weights)
+                     plane_coords, quadrature_depth, receiver_frame, slice_weights)
 
 __all__ = ["Horizon", "start_horizon", "raise_interval", "near_march", "far_march",
            "bin_sample", "split_leaves", "receiver_obscurance", "proxies_for"]
@@ -237,9 +237,9 @@ def _piece(ua, ub, width, hz: Horizon, dist, falloff, nodes, exact=None):
     if not narrow and exact is not None:
         num, den = exact(ua, ub, width)
         return num, den, 1.0
-    levels = 0 if narrow else int(nodes).bit_length() - 1
+    quad_depth = 0 if narrow else quadrature_depth(nodes)
     bounds = [ua, ub]
-    for _ in range(levels):
+    for _ in range(quad_depth):
         refined = [bounds[0]]
         for lo, hi in zip(bounds[:-1], bounds[1:]):
             refined += [_bisect(lo, hi), hi]
@@ -251,7 +251,7 @@ def _piece(ua, ub, width, hz: Horizon, dist, falloff, nodes, exact=None):
         g = max((hz.c * om[0] + hz.s * om[1]) * om[1], 0.0)
         num += g * float(falloff(dist(omega)))
         den += g
-    return num, den, width / (1 << levels)
+    return num, den, width / (1 << quad_depth)
 
 
 def _clip_to_footprint(q0, s, edge, kind, perspective):
@@ -509,7 +509,7 @@ def far_march(gbuffer: GBuffer, u: float, v: float, j: int, hz: Horizon, proxy,
     line = math.floor(i_p) - grid.line0
     b0 = settings.b0
     n_lev = len(proxy.levels) if settings.lod else 1
-    ratio = settings.far_spacing * 2 * math.pi / settings.directions
+    ratio = far_ratio(settings)
     x = float(near_field_end(s_p, sigma, settings.near_radius, b0))
     level = 0
     alpha = grid.alpha if sigma > 0 else grid.alpha + math.pi
@@ -519,7 +519,7 @@ def far_march(gbuffer: GBuffer, u: float, v: float, j: int, hz: Horizon, proxy,
         if settings.lod:
             while level + 1 < n_lev:
                 nxt = b0 * 2.0 ** (level + 1)
-                if x % nxt == 0 and nxt <= ratio * abs(x + sigma * nxt / 2 - s_p):
+                if x % nxt == 0 and level_rises(nxt, ratio, x, sigma, s_p):
                     level += 1
                 else:
                     break

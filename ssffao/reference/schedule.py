@@ -28,7 +28,8 @@ import numpy as np
 from ..settings import Settings
 from .slices import plane_coords
 
-__all__ = ["near_field_end", "FarSchedule", "sector_half_width", "footprint_edge"]
+__all__ = ["near_field_end", "far_ratio", "level_rises", "FarSchedule", "sector_half_width",
+           "footprint_edge"]
 
 
 def near_field_end(s_p, sigma: int, near_radius: float, b0: int):
@@ -37,6 +38,18 @@ def near_field_end(s_p, sigma: int, near_radius: float, b0: int):
     if sigma > 0:
         return b0 * np.ceil((s_p + near_radius) / b0)
     return b0 * np.floor((s_p - near_radius) / b0)
+
+
+def far_ratio(settings: Settings) -> float:
+    """``far_spacing * 2 pi / N``: a bin of ``B`` steps is taken once ``B <= ratio r``."""
+    return settings.far_spacing * 2 * math.pi / settings.directions
+
+
+def level_rises(nxt, ratio: float, x, sigma: int, s_p):
+    """The level-rise rule at boundary ``x`` (a boundary of the next level, whose bins
+    are ``nxt`` steps): the next level's bin ``[x, x + sigma nxt)`` is no wider than
+    ``ratio`` times its centre's distance from ``s_P``. Scalars or arrays."""
+    return nxt <= ratio * abs(x + sigma * nxt / 2 - s_p)
 
 
 def sector_half_width(r, settings: Settings):
@@ -62,13 +75,10 @@ class FarSchedule:
         self.b0 = settings.b0
         self.lod = settings.lod
         self.n_levels = n_levels if settings.lod else 1
-        self.ratio = settings.far_spacing * 2 * math.pi / settings.directions
+        self.ratio = far_ratio(settings)
         self.x = near_field_end(self.s_p, sigma, settings.near_radius, settings.b0)
         self.level = np.zeros(self.s_p.shape, np.int64)
         self.active = np.ones(self.s_p.shape, bool)
-
-    def _distance(self, size):
-        return np.abs(self.x + self.sigma * size / 2 - self.s_p)
 
     def step(self):
         """``(active, level, k, s_c, r, size)`` of the next bin of every receiver: the bin
@@ -80,7 +90,7 @@ class FarSchedule:
                 up = self.active & (self.level + 1 < self.n_levels)
                 nxt = self.b0 * 2.0 ** (self.level + 1)
                 up &= np.mod(self.x, nxt) == 0
-                up &= nxt <= self.ratio * self._distance(nxt)
+                up &= level_rises(nxt, self.ratio, self.x, self.sigma, self.s_p)
                 if not up.any():
                     break
                 self.level = np.where(up, self.level + 1, self.level)

@@ -95,7 +95,7 @@ __all__ = [
     "directions", "orientation_of", "plane_coords", "receiver_frame", "slice_weights",
     "tangent_angle", "occluded_measure", "HorizonState", "horizon_update",
     "line_integral_rational", "halfline_end", "obscurance", "bent_moment",
-    "unoccluded_moment", "slice_axes", "bent_normal",
+    "unoccluded_moment", "slice_axes", "bent_normal", "quadrature_depth",
 ]
 
 PREV_NONE, PREV_POINT, PREV_SKIRT = 0, 1, 2
@@ -455,6 +455,14 @@ def _exact_on_line(ua, ub, width, c, s, x, e, radius, halfline):
     return np.where(hit, part, 0.0), _piece_measure(ua, ub, width, c, s)
 
 
+def quadrature_depth(nodes: int) -> int:
+    """Halvings of a composite midpoint rule with ``nodes`` nodes (a power of 2)."""
+    depth = int(nodes).bit_length() - 1
+    if 1 << depth != nodes:
+        raise ValueError(f"quadrature nodes must be a power of 2, got {nodes}")
+    return depth
+
+
 def _piece(ua, ub, width, vv, t, c, s, dist, falloff, nodes, exact=None):
     """The integral of ``F(D) g`` over the angles from unit vectors ``ua`` to ``ub``
     (``(cos, sin)`` in the (V, t) frame, ``width`` apart), with ``g = (n . w)(w . t)``.
@@ -477,17 +485,17 @@ def _piece(ua, ub, width, vv, t, c, s, dist, falloff, nodes, exact=None):
     num = np.zeros(len(c))
     den = np.zeros(len(c))
     scale = np.ones(len(c))
-    levels = int(nodes).bit_length() - 1
+    quad_depth = quadrature_depth(nodes)
     wide = ~narrow & ~empty
     if exact is not None:
         if wide.any():
             num[wide], den[wide] = exact(ua[wide], ub[wide], width[wide], wide)
         wide = np.zeros_like(wide)
-    for lv, use in ((0, narrow & ~empty), (levels, wide)):
+    for depth, use in ((0, narrow & ~empty), (quad_depth, wide)):
         if not use.any():
             continue
         bounds = [ua[use], ub[use]]
-        for _ in range(lv):
+        for _ in range(depth):
             refined = [bounds[0]]
             for lo, hi in zip(bounds[:-1], bounds[1:]):
                 refined += [_bisect(lo, hi), hi]
@@ -501,7 +509,7 @@ def _piece(ua, ub, width, vv, t, c, s, dist, falloff, nodes, exact=None):
             nu += g * falloff(dist(omega, use))
             de += g
         num[use], den[use] = nu, de
-        scale[use] = width[use] / (1 << lv)
+        scale[use] = width[use] / (1 << depth)
     return num, den, scale
 
 

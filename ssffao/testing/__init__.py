@@ -56,8 +56,8 @@ Tolerances
 :data:`AO_ATOL` (1e-9) is the agreement asked of a port against the reference for the
 dense and sparse methods. The proxy methods (ssffao, mipmap) keep a bin's highest point,
 and where samples tie exactly one rounding can pick another of them: the property suite
-holds the fast path to 1e-6 against the reference there (``PROXY_AO_ATOL`` in
-``tests/property/test_prop_fast_reference.py``). A port in float32 will need its own,
+holds the fast path to 1e-6 against the reference there
+(:data:`ssffao.testing.tolerances.PROXY_AO_ATOL`). A port in float32 will need its own,
 looser bound.
 :data:`PLANE_TOLERANCE` holds the false occlusion measured on planes per method and view
 count (``tests/property/plane_sweep.py`` measures them; ``tests/property/README.md``): the dense

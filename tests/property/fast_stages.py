@@ -1,8 +1,9 @@
 """The fast path's proxy stages in the reference's per-stage form (``line_samples``,
 ``proxy_bins``, ``proxy_lod``, ``running_sums``, ``sector_average``, ``build_proxy``), so
 that the property tests can hold them against :mod:`ssffao.reference.proxy` function by
-function. Only the tests use them; the fast path itself builds every level of a line in
-one pass (:func:`ssffao.fast.proxy.build_packed`).
+function, and the reach skip's distances per receiver (``reach_distances``). Only the
+tests use them; the fast path itself builds every level of a line in one pass
+(:func:`ssffao.fast.proxy.build_packed`) and computes the distances inside its kernels.
 """
 
 import math
@@ -15,14 +16,21 @@ from ssffao.fast.constants import camera_constants
 from ssffao.fast.memory import address
 from ssffao.fast.proxy import (_build, _end_point, _running_sums, build_proxy, line_ray,
                                lod_step, running_sums, sector_sums)
-from ssffao.fast.sheet import sample_sheet, sheet_constants, sheet_param
+from ssffao.fast.sheet import sample_sheet, sheet_constants, kernel_sheet
 from ssffao.fast.slices import t_axis_jit
-from ssffao.gbuffer import GBuffer
+from ssffao.fast.combine import _c_i, _line_q
+from ssffao.fast.constants import METHOD_CODES, march_constants
+from ssffao.fast.proxy import n_levels, sweep_grid
+from ssffao.fast.receivers import receivers
+from ssffao.fast.skips import reach_own, window_reach, window_slope
+from ssffao.fast.slices import receiver_frame
+from ssffao.gbuffer import GBuffer, unit_scale
+from ssffao.reference.slices import directions
 from ssffao.reference.proxy import ProxyLevel, SweepGrid
 from ssffao.settings import Settings
 
 __all__ = ["line_samples", "proxy_bins", "proxy_lod", "running_sums", "sector_average",
-           "build_proxy"]
+           "build_proxy", "reach_distances"]
 
 @numba.njit(**PARALLEL)
 def _line_samples(sh, cam, alpha, line0, m0, a, b, valid):
@@ -53,7 +61,7 @@ def line_samples(gbuffer: GBuffer, grid: SweepGrid):
     b = np.empty_like(a)
     valid = np.empty(a.shape, bool)
     cam = camera_constants(gbuffer.camera)
-    q = sheet_param(gbuffer.depth, cam.persp)
+    q = kernel_sheet(gbuffer.depth, cam.persp)
     _line_samples(sheet_constants(q, cam.persp), cam, grid.alpha, grid.line0, grid.m0, a, b,
                   valid)
     return a, b, valid
@@ -131,3 +139,47 @@ def sector_average(level: ProxyLevel, line, bin_, half_width):
             out.reshape(-1, 2)[i] = sa / n, sb / n
             ok.flat[i] = True
     return out, ok
+
+
+def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
+    """The reach skip's distances for orientation ``k``, per receiver and sense, as the
+    kernels compute them (:func:`ssffao.fast.combine.ambient_obscurance`'s per-orientation
+    set-up), for checking the skip against the reference's slow predicates
+    (:mod:`ssffao.reference.skips`).
+
+    Returns ``(gbuffer, reach, rows, cols, t_reach, r_win)`` on the unit-scaled buffer
+    (:func:`ssffao.gbuffer.unit_scale`, as the kernels see it): ``reach`` the falloff's
+    support there (``inf``: the skip does not apply), receiver pixels ``rows, cols``, and
+    per receiver for senses ``+1, -1`` (shape ``(n, 2)``) ``t_reach`` (own line,
+    :func:`~ssffao.fast.skips.reach_own`) and ``r_win`` (sector windows,
+    :func:`~ssffao.fast.skips.window_reach`), pixels from the receiver."""
+    gbuffer, settings = unit_scale(gbuffer, settings)
+    rec = receivers(gbuffer)
+    f = settings.falloff_fn
+    reach = float(f.support) if f.finite_support else math.inf
+    cam = camera_constants(gbuffer.camera)
+    levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
+    mc = march_constants(settings, METHOD_CODES["ssffao"], levels_all, reach)
+    alpha_k = directions(settings.directions)[k]
+    grid = sweep_grid(gbuffer.shape, alpha_k)
+    ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)
+    thx, thy, tlen = t_axis_jit(cam, alpha_k)
+    c_i = _c_i(gbuffer.camera, alpha_k)
+    slope = window_slope(tlen, c_i, mc.hw_scale, mc.ratio)
+    q_first, q_step = _line_q(gbuffer.camera, alpha_k, grid)
+    s_lo, s_hi = grid.m0, grid.m0 + grid.n_steps
+    n = len(rec)
+    t_reach = np.empty((n, 2))
+    r_win = np.empty((n, 2))
+    for i in range(n):
+        u, v = rec.cols[i] + 0.5, rec.rows[i] + 0.5
+        line = int(math.floor(-u * sa_k + v * ca_k)) - grid.line0
+        s_p = u * ca_k + v * sa_k
+        for j, sense in enumerate((1.0, -1.0)):
+            rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v,
+                                             float(rec.depth[i]), *map(float, rec.normal[i]))
+            t_reach[i, j] = reach_own(fr, rho0, kappa, tlen, cam.persp, reach)
+            r_win[i, j] = window_reach(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope,
+                                       mc.hw_scale, mc.b0, s_p, sense, line, grid.n_lines,
+                                       q_first, q_step, s_lo, s_hi)
+    return gbuffer, reach, rec.rows, rec.cols, t_reach, r_win

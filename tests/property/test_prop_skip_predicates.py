@@ -18,7 +18,7 @@ import numpy as np
 from hypothesis import given, settings as hsettings, strategies as st
 
 from ssffao import testing as T
-from ssffao.fast.combine import reach_distances
+from fast_stages import reach_distances
 from ssffao.fast.skips import sky_ranges
 from ssffao.reference import skips as RS
 from ssffao.reference.proxy import build_proxy, sweep_grid
