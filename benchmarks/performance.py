@@ -459,9 +459,10 @@ def _more_tables(r) -> list:
     if b:
         bm = b["methods"]
         lines += [
-            f"## Against the starting commit `{b['commit']}` (same machine, same run; "
-            "its child process ran while other work loaded the machine: see the "
-            "alternating measurement below)",
+            f"## Against the starting commit `{b['commit']}` (same machine, same run: one "
+            "child process, one median of its runs; a ratio of single runs is within this "
+            "machine's noise of several percent, the variants table's paired rows show how "
+            "much)",
             "",
             "| configuration | starting commit s | now s | speed-up |",
             "|---|---|---|---|",
