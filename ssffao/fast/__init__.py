@@ -11,7 +11,7 @@ from ``ssffao.reference``         used here for
 ================================  ===========================================================
 ``slices.directions``,            the half-directions and their senses; the in-plane axis of
 ``slices.orientation_of``,        an orientation (``constants.direction_constants``,
-``slices.t_axis``                 ``combine._c_i``, ``combine._line_q``)
+``slices.t_axis``                 ``constants.orientation_constants``)
 ``dense.march_samples``,          the near field's sample distances and their grid stencil,
 ``dense.march_stencil``           tabled once per direction (``constants.direction_constants``)
 ``proxy.sweep_grid``,             the sweep grid of an orientation and the LOD level count;

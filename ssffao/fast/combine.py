@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -35,7 +36,7 @@ from ..settings import METHODS, Settings
 from .config import JIT, PARALLEL
 from .constants import (M_DENSE, M_MIPMAP, METHOD_CODES,
                         camera_constants, direction_constants, falloff_constants,
-                        march_constants)
+                        march_constants, orientation_constants)
 from .farfield import far_march
 from .mipmap import depth_pyramid, empty_pyramid, pack_pyramid, point_far_march
 from .nearfield import near_march
@@ -43,11 +44,11 @@ from .proxy import build_packed, n_levels, sweep_grid
 from .receivers import receivers
 from .schedule import near_end_int
 from .sheet import sheet_constants, kernel_sheet
-from .skips import proxy_ranges, reach_own, window_reach, window_slope
+from .skips import proxy_ranges, reach_own, window_reach
 from .slices import (PREV_NONE, PREV_POINT, _slice_weights, bent_moment, ray_xy,
-                     receiver_frame, start_horizon, t_axis_jit)
+                     receiver_frame, start_horizon)
 
-__all__ = ["ObscuranceResult", "ambient_obscurance"]
+__all__ = ["ObscuranceResult", "ambient_obscurance", "frame_constants", "FrameConstants"]
 
 _BLOCK = 128
 _STATS = ("near_samples", "far_samples", "near_raises", "far_raises", "near_wide_raises",
@@ -80,7 +81,7 @@ def _frame(st, fr, rho0, kappa):
 
 
 @numba.njit(**JIT)
-def _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, line0):
+def _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, oc):
     """Phase 1: the slice frame and the march's start of every receiver of the block.
     The opposite half-direction (``sense`` 1) mirrors sense 0's frames in place: ``T^``
     flips, so ``a``, ``rho`` and the ``t``-components change sign (exactly what
@@ -103,7 +104,7 @@ def _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, line0):
         else:
             e.qa, e.qb, e.kind = 0.0, 0.0, PREV_NONE
         e.s_p = u0 * dirc.ca_k + v0 * dirc.sa_k
-        e.line = int(math.floor(-u0 * dirc.sa_k + v0 * dirc.ca_k)) - line0
+        e.line = int(math.floor(-u0 * dirc.sa_k + v0 * dirc.ca_k)) - oc.line0
         e.t_reach = reach_own(fr, e.rho0, e.kappa, dirc.tlen, cam.persp, mc.reach)
         e.near = 0.0
         e.far = 0.0
@@ -133,7 +134,7 @@ def _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters):
 
 
 @numba.njit(**JIT)
-def _far(mc, fo, px, dirc, persp, st, c_i, slope, q_first, q_step, s_lo, s_hi, counters):
+def _far(mc, fo, px, dirc, persp, st, oc, counters):
     """Phase 3 (ours): the far field from the near field's state."""
     for j in range(st.shape[0]):
         e = st[j]
@@ -142,9 +143,8 @@ def _far(mc, fo, px, dirc, persp, st, c_i, slope, q_first, q_step, s_lo, s_hi, c
         fr = (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s)
         r_win = math.inf
         if mc.reach < math.inf:
-            r_win = window_reach(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, c_i, slope,
-                                 mc.hw_scale, mc.b0, e.s_p, dirc.sigma, e.line, px.n_lines,
-                                 q_first, q_step, s_lo, s_hi)
+            r_win = window_reach(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, oc,
+                                 mc.hw_scale, mc.b0, e.s_p, dirc.sigma, e.line)
         x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
         (hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t, tests,
          skipped) = far_march(fr, e.hc, e.hs, e.qa, e.qb, e.kind, px, dirc, mc, fo, persp,
@@ -183,9 +183,8 @@ def _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters):
 
 
 @numba.njit(**PARALLEL)
-def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, dir_neg, px,
-                        pyr, line0, c_i, slope, q_first, q_step, s_lo, s_hi, weights,
-                        out_total, out_far, out_bent, stats):
+def _sample_orientation(mc, cam, fo, sh, oc, rows, cols, ds, nrm, order, dir_pos, dir_neg, px,
+                        pyr, weights, out_total, out_far, out_bent, stats):
     """Every receiver, both half-directions of one orientation: adds ``W (I_k + I_{k+K})``
     to ``out_total`` and the far fields' part to ``out_far`` (both ``(n,)`` float64), and
     with ``mc.bent`` the view-space moment of the bent normal to ``out_bent`` (``(n, 3)``:
@@ -211,6 +210,9 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
         The falloff (:func:`~ssffao.fast.constants.falloff_constants`).
     sh : SheetC
         The sheet ``q`` of the whole buffer (:func:`~ssffao.fast.sheet.sheet_constants`).
+    oc : OrientC
+        The sweep orientation: its grid, in-plane axis and the reach skip's quantities
+        (:func:`~ssffao.fast.constants.orientation_constants`).
     rows, cols : (n,) int64
         Buffer pixel of each receiver.
     ds : (n,) float64
@@ -225,17 +227,6 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
         Ours: the packed proxy of orientation ``k`` (:func:`~ssffao.fast.proxy.build_packed`).
     pyr : PyramidC or None
         Mipmap and sparse: the depth pyramid (sparse: an empty one).
-    line0 : int
-        Sweep-grid index of the orientation's first line.
-    c_i : float
-        ``d rho / d line`` of the orientation (:func:`_c_i`), for the reach skip.
-    slope : float
-        The sector window's growth bound of the reach skip
-        (:func:`~ssffao.fast.skips.window_slope`).
-    q_first, q_step : float
-        ``q`` of line 0 and its change per line (:func:`_line_q`; 0 for orthographic).
-    s_lo, s_hi : int
-        The sweep grid's first and one-past-last step.
     weights : (n,) float64
         ``W_k`` of each receiver (radians).
     out_total, out_far : (n,) float64
@@ -256,12 +247,11 @@ def _sample_orientation(mc, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, di
         far = np.zeros(hi - lo)
         for sense in range(2):
             dirc = dir_pos if sense == 0 else dir_neg
-            _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, line0)
+            _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, oc)
             if near_field:
                 _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters)
             if px is not None:
-                _far(mc, fo, px, dirc, cam.persp, st, c_i, slope, q_first, q_step, s_lo, s_hi,
-                     counters)
+                _far(mc, fo, px, dirc, cam.persp, st, oc, counters)
             elif pyr is not None:
                 _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters)
             for j in range(hi - lo):
@@ -327,31 +317,48 @@ def _line_order(sin_k, cos_k, rows, cols, line0, n_lines, order, line_of):
         counts[line] += 1
 
 
-def _line_q(camera, alpha, grid):
-    """``q`` of sweep line ``0`` and its change per line (``q`` is linear in the line)."""
-    from ..reference.slices import t_axis
-    thx, thy, _ = t_axis(camera, alpha)
-    ca, sa = math.cos(alpha), math.sin(alpha)
+@dataclass(frozen=True)
+class FrameConstants:
+    """The records of one frame (:func:`frame_constants`) and the arrays they point into
+    (kept alive with them)."""
 
-    def q_of(line):
-        li = grid.line0 + line + 0.5
-        rx, ry = camera.ray_xy(-li * sa, li * ca)
-        return float(thx * ry - thy * rx)
-    if not camera.is_perspective:
-        return 0.0, 0.0
-    return q_of(0), q_of(1) - q_of(0)
+    cam: object          # CameraC
+    fo: object           # FalloffC
+    mc: object           # MarchC
+    sh: object           # SheetC
+    pyr: object          # PyramidC (mipmap, sparse) or None
+    q: np.ndarray        # the kernels' sheet buffer (kernel_sheet), also for the proxy
+    near_limit: float    # how far a near-field stencil is tabled (pixels)
+    keep: tuple          # arrays the records point into
 
 
-def _c_i(camera, alpha):
-    """``d rho / d line``: how ``rho`` (of orientation ``alpha``) changes across lines."""
-    from ..reference.slices import t_axis
-    thx, thy, _ = t_axis(camera, alpha)
-    ex, ey = -math.sin(alpha), math.cos(alpha)        # e_perp in screen
-    if camera.is_perspective:
-        ax, ay = ex / camera.fx, -ey / camera.fy
-    else:
-        ax, ay = ex * camera.sx, -ey * camera.sy
-    return float(ax * thx + ay * thy)
+def frame_constants(gbuffer: GBuffer, settings: Settings, method: str,
+                    bent_normals: bool = False) -> FrameConstants:
+    """Every per-frame record of the kernels, from the unit-scaled ``gbuffer`` and its
+    ``settings`` (:func:`ssffao.gbuffer.unit_scale`): the camera, the falloff, the march
+    settings of ``method`` (the reach skip's support where it applies, the LOD levels,
+    the bent normals), the sheet and, for mipmap and sparse, the depth pyramid; the
+    per-orientation record is :func:`~ssffao.fast.constants.orientation_constants`."""
+    cam = camera_constants(gbuffer.camera)
+    q = kernel_sheet(gbuffer.depth, cam.persp)
+    sh = sheet_constants(q, cam.persp)
+    h, w = gbuffer.shape
+    f = settings.falloff_fn
+    fo, fo_keep = falloff_constants(f)
+    reach = float(f.support)
+    if not (settings.skip_unreachable and f.finite_support):
+        reach = math.inf
+    levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
+    mc = march_constants(settings, METHOD_CODES[method], levels_all, reach, bent_normals)
+    # the far field's input of each method, None for the others (see _sample_orientation)
+    pyr, pyr_keep = None, None
+    if method == "mipmap":
+        pyr, pyr_keep = pack_pyramid(depth_pyramid(gbuffer.depth))
+    elif method == "sparse":
+        pyr, pyr_keep = empty_pyramid()
+    longest = math.hypot(h, w) + 1
+    limit = longest if method == "dense" else settings.near_radius + settings.b0 + 2
+    return FrameConstants(cam, fo, mc, sh, pyr, q, limit, (fo_keep, pyr_keep))
 
 
 def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
@@ -375,26 +382,10 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
     vs = np.ascontiguousarray(rec.v, np.float64)
     n_rec = len(rec)
     n = settings.directions
-    cam = camera_constants(gbuffer.camera)
-    q = kernel_sheet(gbuffer.depth, cam.persp)
-    sh = sheet_constants(q, cam.persp)
-    h, w = gbuffer.shape
-    f = settings.falloff_fn
-    fo, fo_keep = falloff_constants(f)
-    reach = float(f.support)
-    if not (settings.skip_unreachable and f.finite_support):
-        reach = math.inf
-    levels_all = n_levels(gbuffer.shape, settings.b0) if settings.lod else 1
-    mcode = METHOD_CODES[method]
-    mc = march_constants(settings, mcode, levels_all, reach, bent_normals)
-    # the far field's input of each method, None for the others (see _sample_orientation)
-    pyr, pyr_keep = None, None
-    if method == "mipmap":
-        pyr, pyr_keep = pack_pyramid(depth_pyramid(gbuffer.depth))
-    elif method == "sparse":
-        pyr, pyr_keep = empty_pyramid()
-    longest = math.hypot(h, w) + 1
-    limit = longest if method == "dense" else settings.near_radius + settings.b0 + 2
+    fc = frame_constants(gbuffer, settings, method, bent_normals)
+    cam, fo, mc, sh, pyr, q = fc.cam, fc.fo, fc.mc, fc.sh, fc.pyr, fc.q
+    reach, levels_all, limit = mc.reach, mc.n_levels, fc.near_limit
+    w = gbuffer.shape[1]
     total = np.zeros(n_rec)
     far = np.zeros(n_rec)
     bent = np.zeros((n_rec if bent_normals else 1, 3))
@@ -414,18 +405,12 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         t0 = time.perf_counter()
         alpha_k = alphas[k]
         grid = sweep_grid(gbuffer.shape, alpha_k)
-        ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)
-        _line_order(sa_k, ca_k, rows, cols, grid.line0, grid.n_lines, order, line_of)
-        c_i = _c_i(gbuffer.camera, alpha_k)
-        slope = window_slope(t_axis_jit(cam, alpha_k)[2], c_i, mc.hw_scale, mc.ratio)
-        q_first, q_step = _line_q(gbuffer.camera, alpha_k, grid)
-        s_lo = grid.m0
-        s_hi = grid.m0 + grid.n_steps
+        oc = orientation_constants(gbuffer.camera, mc, alpha_k, grid)
+        _line_order(oc.sa_k, oc.ca_k, rows, cols, oc.line0, oc.n_lines, order, line_of)
         mck = mc
         if method == "ssffao":
-            mck, m_range = proxy_ranges(cam, mc, grid, gbuffer.depth, alpha_k, rows, cols, ds,
-                                        nrm, line_of, c_i, slope, q_first, q_step,
-                                        settings.skip_sky)
+            mck, m_range = proxy_ranges(cam, mc, oc, grid, gbuffer.depth, rows, cols, ds, nrm,
+                                        line_of, settings.skip_sky)
             steps_total += grid.n_lines * grid.n_steps
             steps_built += (int(np.maximum(m_range[1] - m_range[0], 0).sum())
                             if m_range is not None else grid.n_lines * grid.n_steps)
@@ -439,12 +424,10 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         dir_pos, keep_pos = direction_constants(gbuffer.camera, settings, k, limit, w)
         dir_neg, keep_neg = direction_constants(gbuffer.camera, settings, k + n // 2, limit, w)
         if n_rec:
-            # (the records point into q, fo_keep, pyr_keep, px_keep, keep_pos and
-            # keep_neg, which stay alive until the kernel returns)
-            _sample_orientation(mck, cam, fo, sh, rows, cols, ds, nrm, order, dir_pos, dir_neg,
-                                px, pyr,
-                                grid.line0, c_i, slope, q_first, q_step, s_lo, s_hi, weights,
-                                total, far, bent, stats)
+            # (the records point into fc's arrays, px_keep, keep_pos and keep_neg, which
+            # stay alive until the kernel returns)
+            _sample_orientation(mck, cam, fo, sh, oc, rows, cols, ds, nrm, order, dir_pos,
+                                dir_neg, px, pyr, weights, total, far, bent, stats)
         clock["sampling"] += time.perf_counter() - t0
         if progress is not None:
             progress(k + 1, n // 2)

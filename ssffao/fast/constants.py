@@ -13,6 +13,8 @@ record         fields
                beyond which F = 0; ``inf``), ``table``, ``table_n`` (a user falloff's table)
 ``MarchC``     the sampling settings shared by every direction (see :func:`march_constants`)
 ``DirC``       one half-direction: its angles, in-plane axis and near-field stencil
+``OrientC``    one sweep orientation: its grid's extent, screen direction, in-plane axis
+               and the quantities of the reach skip (see :func:`orientation_constants`)
 =============  ========================================================================
 
 Units: screen quantities in pixels, view-space quantities in the G-buffer's units,
@@ -28,8 +30,9 @@ from collections import namedtuple
 
 import numpy as np
 
-__all__ = ["CameraC", "FalloffC", "MarchC", "DirC", "camera_constants",
+__all__ = ["CameraC", "FalloffC", "MarchC", "DirC", "OrientC", "camera_constants",
            "falloff_constants", "march_constants", "direction_constants",
+           "orientation_constants",
            "M_SSFFAO", "M_MIPMAP", "M_SPARSE", "M_DENSE", "METHOD_CODES"]
 
 M_SSFFAO, M_MIPMAP, M_SPARSE, M_DENSE = range(4)
@@ -51,6 +54,17 @@ MarchC = namedtuple("MarchC", [
     "far_only",     # no near field
     "reach",        # the falloff's support when the reach skip is on, else inf
     "bent",         # sum the bent normal's moment of every raise
+])
+OrientC = namedtuple("OrientC", [
+    "line0",        # sweep-grid index of the grid's line 0 (lines are 0 .. n_lines - 1)
+    "n_lines",      # sweep lines of the grid
+    "s_lo", "s_hi",  # the grid's first and one-past-last step
+    "ca_k", "sa_k",  # screen direction of the orientation (cos, sin of alpha_k)
+    "thx", "thy",   # unit in-plane axis T^ of alpha_k (view-space x, y)
+    "tlen",         # |T| of alpha_k: change of rho per pixel along the screen direction
+    "c_i",          # d rho / d line: how rho changes across lines
+    "slope",        # the reach skip's bound on a sector window's rho growth per pixel
+    "q_first", "q_step",  # q of line 0 and its change per line (0 for orthographic)
 ])
 DirC = namedtuple("DirC", [
     "sigma",        # +1 along the orientation's screen direction, -1 against it
@@ -125,3 +139,45 @@ def direction_constants(camera, settings, j: int, limit: float, width: int):
                  address(tw, np.float64), address(off, np.int64), address(rc, np.int64),
                  reach), (tw, off, rc))
 
+
+def _line_q(camera, alpha, grid):
+    """``q`` of sweep line ``0`` and its change per line (``q`` is linear in the line)."""
+    from ..reference.slices import t_axis
+    thx, thy, _ = t_axis(camera, alpha)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+
+    def q_of(line):
+        li = grid.line0 + line + 0.5
+        rx, ry = camera.ray_xy(-li * sa, li * ca)
+        return float(thx * ry - thy * rx)
+    if not camera.is_perspective:
+        return 0.0, 0.0
+    return q_of(0), q_of(1) - q_of(0)
+
+
+def _c_i(camera, alpha):
+    """``d rho / d line``: how ``rho`` (of orientation ``alpha``) changes across lines."""
+    from ..reference.slices import t_axis
+    thx, thy, _ = t_axis(camera, alpha)
+    ex, ey = -math.sin(alpha), math.cos(alpha)        # e_perp in screen
+    if camera.is_perspective:
+        ax, ay = ex / camera.fx, -ey / camera.fy
+    else:
+        ax, ay = ex * camera.sx, -ey * camera.sy
+    return float(ax * thx + ay * thy)
+
+
+def orientation_constants(camera, mc: MarchC, alpha_k: float, grid) -> OrientC:
+    """``OrientC`` of sweep orientation ``alpha_k`` (its grid ``grid``,
+    :func:`ssffao.reference.proxy.sweep_grid`) for ``camera`` and the march settings
+    ``mc``."""
+    from .skips import window_slope
+    from .slices import t_axis_jit
+    cam = camera_constants(camera)
+    thx, thy, tlen = t_axis_jit(cam, alpha_k)
+    c_i = _c_i(camera, alpha_k)
+    q_first, q_step = _line_q(camera, alpha_k, grid)
+    return OrientC(int(grid.line0), int(grid.n_lines), int(grid.m0),
+                   int(grid.m0 + grid.n_steps), math.cos(alpha_k), math.sin(alpha_k),
+                   float(thx), float(thy), float(tlen), c_i,
+                   float(window_slope(tlen, c_i, mc.hw_scale, mc.ratio)), q_first, q_step)

@@ -178,33 +178,31 @@ def sky_ranges(grid, depth):
 
 
 @numba.njit(**JIT)
-def window_reach(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, s_p, sense,
-                 line, n_lines, q_first, q_step, s_lo, s_hi):
+def window_reach(fr, rho0, kappa, tlen, persp, reach, oc, hw_scale, b0, s_p, sense, line):
     """:func:`reach_window` of a receiver (slice frame ``fr, rho0, kappa``, along-line
-    coordinate ``s_p``, sweep line ``line``) marching in sense ``sense`` (``+1``: along
-    ``T``, ``-1``: against it), over the ``kappa`` of the lines its sector windows can
-    reach before the grid ends at ``s_lo`` / ``s_hi``: pixels from the receiver."""
-    r_end = (s_hi - s_p) if sense > 0 else (s_p - s_lo)
+    coordinate ``s_p``, sweep line ``line``) of the orientation ``oc`` (``OrientC``)
+    marching in sense ``sense`` (``+1``: along ``T``, ``-1``: against it), over the
+    ``kappa`` of the lines its sector windows can reach before the grid ends at
+    ``oc.s_lo`` / ``oc.s_hi``: pixels from the receiver."""
+    r_end = (oc.s_hi - s_p) if sense > 0 else (s_p - oc.s_lo)
     hmax = half_width(r_end + b0, hw_scale) + 1
-    kmin, kmax = kappa_range(q_first, q_step, line - hmax, line + hmax, n_lines)
-    return reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0,
+    kmin, kmax = kappa_range(oc.q_first, oc.q_step, line - hmax, line + hmax, oc.n_lines)
+    return reach_window(fr, rho0, kappa, tlen, persp, reach, oc.c_i, oc.slope, hw_scale, b0,
                         kmin, kmax)
 
 
 @numba.njit(**PARALLEL)
-def _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k, n_lines, c_i,
-                    slope, hw_scale, b0, reach, q_first, q_step, s_lo, s_hi, line_of, out_r):
+def _receiver_reach(cam, oc, rows, cols, ds, nrm, hw_scale, b0, reach, line_of, out_r):
     """Per receiver: the larger :func:`window_reach` of its two senses (``out_r``)."""
     for i in numba.prange(rows.shape[0]):
         u, v = cols[i] + 0.5, rows[i] + 0.5
-        s_p = u * ca_k + v * sa_k
+        s_p = u * oc.ca_k + v * oc.sa_k
         best = 0.0
         for sense in (1.0, -1.0):
-            rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v, ds[i],
+            rho0, kappa, fr = receiver_frame(cam, sense * oc.thx, sense * oc.thy, u, v, ds[i],
                                              nrm[i, 0], nrm[i, 1], nrm[i, 2])
-            r = window_reach(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope, hw_scale,
-                             b0, s_p, sense, line_of[i], n_lines, q_first, q_step, s_lo,
-                             s_hi)
+            r = window_reach(fr, rho0, kappa, oc.tlen, cam.persp, reach, oc, hw_scale, b0,
+                             s_p, sense, line_of[i])
             best = max(best, r)
         out_r[i] = best
 
@@ -247,9 +245,9 @@ def reach_ranges(grid, line_of, s_p, r_win, r_cap_extra, hmax):
     return m_lo, m_hi
 
 
-def proxy_ranges(cam, mc, grid, depth, alpha_k, rows, cols, ds, nrm, line_of, c_i, slope,
-                 q_first, q_step, skip_sky: bool):
-    """What the skips leave of orientation ``alpha_k``'s proxy: ``(mc', m_range)``.
+def proxy_ranges(cam, mc, oc, grid, depth, rows, cols, ds, nrm, line_of, skip_sky: bool):
+    """What the skips leave of the proxy of orientation ``oc`` (``OrientC``; its sweep
+    grid ``grid``): ``(mc', m_range)``.
 
     With the reach skip on (``mc.reach`` finite), each receiver's sector-window reach
     (:func:`_receiver_reach`) caps the LOD levels (``mc'.n_levels``, :func:`level_cap`)
@@ -259,24 +257,19 @@ def proxy_ranges(cam, mc, grid, depth, alpha_k, rows, cols, ds, nrm, line_of, c_
     (``(n_lines,)`` int64 each), or None (build every step); ``mc'`` is ``mc`` where no
     level is capped. The receivers (``rows, cols`` pixels, depth ``ds``, normals ``nrm``,
     sweep line ``line_of``) are those the sampling kernel marches."""
-    from .slices import t_axis_jit
     mck, m_range = mc, None
     reach = mc.reach
     n_rec = rows.shape[0]
     if reach < math.inf and n_rec:
-        ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)
-        thx, thy, tlen = t_axis_jit(cam, alpha_k)
-        s_lo, s_hi = grid.m0, grid.m0 + grid.n_steps
         r_win = np.empty(n_rec)
-        _receiver_reach(cam, rows, cols, ds, nrm, thx, thy, tlen, ca_k, sa_k, grid.n_lines,
-                        c_i, slope, mc.hw_scale, mc.b0, reach, q_first, q_step, s_lo, s_hi,
-                        line_of, r_win)
+        _receiver_reach(cam, oc, rows, cols, ds, nrm, mc.hw_scale, mc.b0, reach, line_of,
+                        r_win)
         r_max = float(r_win.max())
         if math.isfinite(r_max):
             top = level_cap(r_max, mc.b0, mc.ratio, mc.n_levels)
             mck = mc._replace(n_levels=top + 1)
             extra = mc.b0 << top
-            s_p = (cols + 0.5) * ca_k + (rows + 0.5) * sa_k
+            s_p = (cols + 0.5) * oc.ca_k + (rows + 0.5) * oc.sa_k
             hmax = int(math.ceil(mc.hw_scale * ((r_max + extra) * 2 / (2 - mc.ratio)
                                                 + mc.b0) / 2)) + 2
             m_range = reach_ranges(grid, line_of, s_p, r_win, extra, hmax)

@@ -18,11 +18,10 @@ from ssffao.fast.proxy import (_build, _end_point, _running_sums, build_proxy, l
                                lod_step, running_sums, sector_sums)
 from ssffao.fast.sheet import sample_sheet, sheet_constants, kernel_sheet
 from ssffao.fast.slices import t_axis_jit
-from ssffao.fast.combine import _c_i, _line_q
-from ssffao.fast.constants import METHOD_CODES, march_constants
+from ssffao.fast.constants import METHOD_CODES, march_constants, orientation_constants
 from ssffao.fast.proxy import n_levels, sweep_grid
 from ssffao.fast.receivers import receivers
-from ssffao.fast.skips import reach_own, window_reach, window_slope
+from ssffao.fast.skips import reach_own, window_reach
 from ssffao.fast.slices import receiver_frame
 from ssffao.gbuffer import GBuffer, unit_scale
 from ssffao.reference.slices import directions
@@ -162,24 +161,18 @@ def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
     mc = march_constants(settings, METHOD_CODES["ssffao"], levels_all, reach)
     alpha_k = directions(settings.directions)[k]
     grid = sweep_grid(gbuffer.shape, alpha_k)
-    ca_k, sa_k = math.cos(alpha_k), math.sin(alpha_k)
-    thx, thy, tlen = t_axis_jit(cam, alpha_k)
-    c_i = _c_i(gbuffer.camera, alpha_k)
-    slope = window_slope(tlen, c_i, mc.hw_scale, mc.ratio)
-    q_first, q_step = _line_q(gbuffer.camera, alpha_k, grid)
-    s_lo, s_hi = grid.m0, grid.m0 + grid.n_steps
+    oc = orientation_constants(gbuffer.camera, mc, alpha_k, grid)
     n = len(rec)
     t_reach = np.empty((n, 2))
     r_win = np.empty((n, 2))
     for i in range(n):
         u, v = rec.cols[i] + 0.5, rec.rows[i] + 0.5
-        line = int(math.floor(-u * sa_k + v * ca_k)) - grid.line0
-        s_p = u * ca_k + v * sa_k
+        line = int(math.floor(-u * oc.sa_k + v * oc.ca_k)) - oc.line0
+        s_p = u * oc.ca_k + v * oc.sa_k
         for j, sense in enumerate((1.0, -1.0)):
-            rho0, kappa, fr = receiver_frame(cam, sense * thx, sense * thy, u, v,
+            rho0, kappa, fr = receiver_frame(cam, sense * oc.thx, sense * oc.thy, u, v,
                                              float(rec.depth[i]), *map(float, rec.normal[i]))
-            t_reach[i, j] = reach_own(fr, rho0, kappa, tlen, cam.persp, reach)
-            r_win[i, j] = window_reach(fr, rho0, kappa, tlen, cam.persp, reach, c_i, slope,
-                                       mc.hw_scale, mc.b0, s_p, sense, line, grid.n_lines,
-                                       q_first, q_step, s_lo, s_hi)
+            t_reach[i, j] = reach_own(fr, rho0, kappa, oc.tlen, cam.persp, reach)
+            r_win[i, j] = window_reach(fr, rho0, kappa, oc.tlen, cam.persp, reach, oc,
+                                       mc.hw_scale, mc.b0, s_p, sense, line)
     return gbuffer, reach, rec.rows, rec.cols, t_reach, r_win
