@@ -332,7 +332,8 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
         raise ValueError(f"normals {template!r} names one file for {n_depth} depth images: "
                          "use {stem} for each image's name (e.g. '{stem}.normals.exr')")
     if depth and not n_depth or template is not None and not n_depth:
-        given = sorted(depth) + (["normals"] if template is not None else [])
+        given = sorted({"depth_channel": "channel"}.get(k, k) for k in depth) + (
+            ["normals"] if template is not None else [])
         raise ValueError(f"{', '.join(given)} apply to depth images, and the inputs hold "
                          "none")
     frames: list[Frame] = []
