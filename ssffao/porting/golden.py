@@ -51,8 +51,9 @@ half-directions ``alpha_j = 2 pi j / N``.
 Tolerances (``manifest.json``, per array): receivers, grid, valid flags and counts exact;
 frames and weights ``1e-12``; proxy points, supports, sums and far-field sample points
 ``1e-10`` absolute plus ``1e-10`` relative; integrals and AO ``1e-9``
-(``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``, ``AO_ATOL`` of :mod:`ssffao.constants`). They are for a float64 port; a float32 port must
-measure and state its own (docs/ALGORITHM.md; what is known is in the constants' table).
+(``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``, ``AO_ATOL`` of :mod:`ssffao.constants`).
+They are for a float64 port; a float32 port must measure and state its own
+(docs/ALGORITHM.md; what is known is in the constants' table).
 
 Comparing a port
 ----------------
