@@ -502,3 +502,18 @@ def test_ambient_occlusion_takes_threads_and_progress(demo_gbuffer):
     assert calls == [(1, 2), (2, 2)]
     with pytest.raises(ValueError, match="threads must be"):
         ssffao.ambient_occlusion(demo_gbuffer, settings=s, threads=0)
+
+
+def test_bake_frame_warnings_are_notes(tmp_path):
+    """A frame's warning (here: no guard band) is one note for all the frames that gave
+    it, and --quiet silences it (it was a raw Python warning per frame)."""
+    from bakekit import run_cli
+    src, cj = _box_frames(tmp_path)
+    base = (src, "--camera", cj, "--channel", "A.Depth.Z", "--directions", 8, "--radius", 1.0,
+            "--threads", 1, "--no-progress")
+    r = run_cli(*base, "--out", tmp_path / "o1")
+    assert r.exit_code == 0, r.output
+    notes = [ln for ln in r.stderr.splitlines() if "guard band" in ln]
+    assert len(notes) == 1 and notes[0].startswith("note: ") and notes[0].endswith("(2 frames)")
+    r = run_cli(*base, "--out", tmp_path / "o2", "-q")
+    assert r.exit_code == 0 and "guard band" not in r.output
