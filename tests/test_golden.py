@@ -25,9 +25,9 @@ def recorded():
 def test_the_data_is_small_and_complete():
     files = sorted(p.name for p in G.DATA_DIR.iterdir())
     assert files == sorted([f"{c}.npz" for c in CASES] + ["manifest.json"])
-    # (874 kB: ten cases with the bent normals, their moments and the far field's
-    # per-sample arrays, 2026-12-24)
-    assert sum(p.stat().st_size for p in G.DATA_DIR.iterdir()) < 950_000
+    # (1.36 MB: ten cases with the bent normals, their moments, the far field's
+    # per-sample arrays and the proxy of every orientation, 2026-12-24)
+    assert sum(p.stat().st_size for p in G.DATA_DIR.iterdir()) < 1_500_000
     m = G.load_manifest()
     assert set(m["cases"]) == set(CASES)
     for c in CASES:
@@ -307,3 +307,21 @@ def test_a_wrong_sample_is_named_by_direction_receiver_and_rank(recorded):
     short["far_count"][j, i] -= 1
     assert "array 'far_count'" in G.check_arrays("colonnade", short)[0]
     assert f"first at index ({j}, {i})" in G.check_arrays("colonnade", short)[0]
+
+
+def test_every_orientation_is_stored_and_checked(recorded):
+    """The proxy of every orientation is stored (``k = 3`` unprefixed, the others as
+    ``k{K}_...``), the fast path reproduces all of them, and a wrong bin of an axis-aligned
+    orientation is named by its prefixed array, in pipeline order by orientation."""
+    a = recorded["step"]
+    for k in (0, 1, 2):
+        assert f"k{k}_grid" in a and f"k{k}_proxy0_points" in a
+    assert a["k0_grid"][0] == 0 and a["grid"][0] < 0      # alpha = 0: lines from row 0
+    i, b = np.argwhere(a["k0_proxy1_valid"])[0]
+    bad = _perturbed(a, "k2_proxy0_sums", (3, 2, 1), 1e-6)
+    bad = _perturbed(bad, "k0_proxy1_points", (i, b, 1), 1e-6)
+    problems = G.check_arrays("step", bad)
+    assert "array 'k0_proxy1_points'" in problems[0] and "'4 proxy'" in problems[0]
+    assert "array 'k2_proxy0_sums'" in problems[1]
+    m = G.load_manifest()["cases"]["step"]["arrays"]
+    assert m["k0_proxy1_valid"]["atol"] == 0 and m["k0_proxy1_points"]["atol"] > 0

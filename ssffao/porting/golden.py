@@ -9,9 +9,12 @@ docstring says what the case exercises (camera, scene, views, LOD, falloff, node
 and so do ``python -m ssffao.porting.golden --list`` and the manifest's
 ``description`` (both from that docstring).
 
-Every case has ``N = 8`` half-directions and stores the proxy of orientation ``k = 3``
-(``alpha = 135`` degrees, whose sweep grid starts at a negative line and a negative step,
-so that its first bin index ``floor(m0 / B0)`` catches a truncating division). Median
+Every case has ``N = 8`` half-directions and stores the proxy of every orientation
+``k = 0 .. 3``: orientation ``k = 3`` (``alpha = 135`` degrees, whose sweep grid starts
+at a negative line and a negative step, so that its first bin index ``floor(m0 / B0)``
+catches a truncating division) under the names below, the others (``alpha = 0``: lines
+along the rows, where the sheet sampler's edge rules decide; 45 and 90 degrees) under
+the same names with the prefix ``k{K}_`` (``k0_grid``, ``k0_proxy0_valid``, ...). Median
 depths lie in ``[0.5, 1)``, so the reference's power-of-two unit scaling is the identity
 and the stored arrays are in the stored units.
 
@@ -27,7 +30,8 @@ half-directions ``alpha_j = 2 pi j / N``.
 * stage 1: ``rec_rows, rec_cols (n,)`` int64 (whole-buffer pixel indices).
 * stage 2: ``frame_c, frame_s (N, n)``: the normal's in-plane components ``c = n . V``,
   ``s = n . t``; ``weights (N, n)``: the azimuthal widths ``W_j``.
-* stage 4 (orientation ``k = 3``): ``grid`` = ``(line0, n_lines, m0, n_steps)``,
+* stage 4 (orientation ``k = 3``; the others prefixed ``k{K}_``): ``grid`` =
+  ``(line0, n_lines, m0, n_steps)``,
   ``proxy_k0 (L,)`` and per level ``l``: ``proxy{l}_valid (n_lines, nb)``,
   ``proxy{l}_points (n_lines, nb, 2)`` (compared where valid), ``proxy{l}_support``
   (two views), ``proxy{l}_sums (n_lines + 1, nb, 2)``, ``proxy{l}_counts (n_lines + 1,
@@ -241,7 +245,7 @@ def case_inputs(name: str):
 
 def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION) -> dict:
     """The reference's arrays of every stage (see the module docstring) for
-    ``method="ssffao"``; the proxy of ``orientation``."""
+    ``method="ssffao"``; the proxy of every orientation, ``orientation``'s unprefixed."""
     from ..reference.farfield import far_field
     from ..reference.nearfield import near_field
     from ..reference.dense import start_state
@@ -273,8 +277,7 @@ def record(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION)
     traces = [None] * n
     for k in range(n // 2):
         proxy = build_proxy(gbuffer, settings, alphas[k])
-        if k == orientation:
-            out.update(_proxy_arrays(proxy))
+        out.update(_proxy_arrays(proxy, "" if k == orientation else f"k{k}_"))
         for j in (k, k + n // 2):
             state = start_state(gbuffer, rec, alphas[j], from_receiver=not settings.far_only)
             if not settings.far_only:
@@ -324,12 +327,12 @@ def _sample_arrays(traces, n_rec: int) -> dict:
     return out
 
 
-def _proxy_arrays(proxy) -> dict:
+def _proxy_arrays(proxy, prefix: str = "") -> dict:
     g = proxy.grid
-    out = {"grid": np.array([g.line0, g.n_lines, g.m0, g.n_steps], np.int64),
-           "proxy_k0": np.array([lv.k0 for lv in proxy.levels], np.int64)}
+    out = {prefix + "grid": np.array([g.line0, g.n_lines, g.m0, g.n_steps], np.int64),
+           prefix + "proxy_k0": np.array([lv.k0 for lv in proxy.levels], np.int64)}
     for lv in proxy.levels:
-        p = f"proxy{lv.level}_"
+        p = f"{prefix}proxy{lv.level}_"
         out[p + "valid"] = np.asarray(lv.valid, bool)
         out[p + "points"] = np.asarray(lv.points, np.float64)
         if lv.support is not None:
@@ -341,8 +344,8 @@ def _proxy_arrays(proxy) -> dict:
 
 def fast_arrays(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTATION) -> dict:
     """The arrays the Numba fast path exposes, in the golden layout: receivers, weights,
-    the proxy of ``orientation``, ``ao`` and ``ao_far`` (its per-direction integrals
-    stay inside the kernel)."""
+    the proxy of every orientation (``orientation``'s unprefixed), ``ao`` and ``ao_far``
+    (its per-direction integrals stay inside the kernel)."""
     from ..fast.combine import ambient_obscurance
     from ..fast.proxy import build_proxy
     from ..fast.slices import slice_weights
@@ -352,7 +355,9 @@ def fast_arrays(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTA
     n = settings.directions
     out = {"rec_rows": rec.rows.astype(np.int64), "rec_cols": rec.cols.astype(np.int64),
            "weights": slice_weights(gbuffer.camera, rec.u, rec.v, n)}
-    out.update(_proxy_arrays(build_proxy(gbuffer, settings, directions(n)[orientation])))
+    for k in range(n // 2):
+        out.update(_proxy_arrays(build_proxy(gbuffer, settings, directions(n)[k]),
+                                 "" if k == orientation else f"k{k}_"))
     res = ambient_obscurance(gbuffer, settings, bent_normals=True)
     out["ao"], out["ao_far"], out["bent_normals"] = res.obscurance, res.far, res.bent
     return out
@@ -360,7 +365,20 @@ def fast_arrays(gbuffer: GBuffer, settings: Settings, orientation: int = ORIENTA
 
 # -- tolerances and stage order ---------------------------------------------------------
 
+def _unprefixed(key):
+    """``key`` without an orientation prefix ``k{K}_`` (the proxy of another orientation)."""
+    if key[:1] == "k" and "_" in key and key[1:key.index("_")].isdigit():
+        return key[key.index("_") + 1:]
+    return key
+
+
+def _orientation_of(key) -> int:
+    """The orientation of a proxy array: its prefix's, else :data:`ORIENTATION`."""
+    return int(key[1:key.index("_")]) if _unprefixed(key) != key else ORIENTATION
+
+
 def _tolerance(key):
+    key = _unprefixed(key)
     if key.startswith(("rec_", "grid", "proxy_k0")) or key.endswith(("_valid", "_counts")) or (
             key in ("far_count", "far_level", "far_bin")):
         return {"atol": 0.0, "rtol": 0.0}
@@ -374,6 +392,7 @@ def _tolerance(key):
 
 
 def _stage(key):
+    key = _unprefixed(key)
     if key in ("depth", "normals"):
         return "0 input"
     if key.startswith("rec_"):
@@ -402,14 +421,15 @@ def _ordered(keys):
 
     def rank(k):
         st = _STAGE_ORDER.index(_stage(k))
-        if k.startswith("proxy") and k != "proxy_k0":
-            lv, what = k[5:].split("_", 1)
-            return (st, 2, int(lv), kind[what])
-        if k in ("grid", "proxy_k0"):
-            return (st, 1, 0, 0)
+        base = _unprefixed(k)
+        if base.startswith("proxy") and base != "proxy_k0":
+            lv, what = base[5:].split("_", 1)
+            return (st, _orientation_of(k), 2, int(lv), kind[what])
+        if base in ("grid", "proxy_k0"):
+            return (st, _orientation_of(k), 1, 0, 0)
         if k in samples:
-            return (st, 0, 0, samples.index(k))
-        return (st, 0, 0, sorted(keys).index(k))
+            return (st, 0, 0, 0, samples.index(k))
+        return (st, 0, 0, 0, sorted(keys).index(k))
     return sorted((k for k in keys if _stage(k) != "0 input"), key=rank)
 
 
@@ -432,6 +452,8 @@ def write(out_dir=None, *, cases=None) -> Path:
         "generator": "python -m ssffao.porting.golden --write",
         "method": "ssffao",
         "orientation": ORIENTATION,
+        "orientations": "every k = 0 .. N/2 - 1; k = orientation unprefixed, the others "
+                        "as k{K}_grid, k{K}_proxy_k0, k{K}_proxy{l}_*",
         "conventions": {
             "pixel_centre": "u = col + 1/2, v = row + 1/2; v grows downward",
             "directions": "alpha_j = 2 pi j / N, turning from +u toward +v",
@@ -542,7 +564,7 @@ def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None) -> li
         if key not in arrays or (counts_differ and key in _SAMPLE_KEYS):
             continue
         mask = None
-        if key.startswith("proxy") and key.endswith(("_points", "_support")):
+        if _unprefixed(key).startswith("proxy") and key.endswith(("_points", "_support")):
             mask = exp[key.rsplit("_", 1)[0] + "_valid"][..., None]
         if key == "far_point":
             mask = exp["far_valid"][:, None]
