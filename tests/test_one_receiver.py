@@ -170,3 +170,27 @@ def test_raise_interval_equals_horizon_update(closed_form, with_edge, persp):
         assert hz.prev_kind == state.prev_kind[i]
         np.testing.assert_allclose(hz.prev, state.prev[i], rtol=0, atol=0)
     assert raised > n // 10, "the draw must raise the horizon often"
+
+
+def test_a_normal_perpendicular_to_the_slice_plane():
+    """An orthographic wall whose normals are (0, 1, 0): in the slices of alpha = 0 and
+    pi the normal is perpendicular to the slice plane (c = s = 0). The scalar receiver
+    once divided by |(c, s)| = 0 (ZeroDivisionError) and the vectorised reference started
+    that half-slice from a NaN horizon; both start it at (1, 0), as the fast path does,
+    and all three agree."""
+    from ssffao.camera import OrthographicCamera
+    from ssffao.fast.combine import ambient_obscurance as fast_ao
+    d = np.full((9, 16), 5.0)
+    d[3:6, 9:12] = 4.7
+    n = np.zeros((9, 16, 3))
+    n[..., 1] = 1.0
+    g = GBuffer(d, OrthographicCamera(0.1, 0.1, 8.0, 4.5), 1, 1, n)
+    s = Settings(directions=8, radius=1.0)
+    with np.errstate(all="raise"):
+        ref = ambient_obscurance(g, s).obscurance
+    fast = fast_ao(g, s).obscurance
+    np.testing.assert_allclose(ref, fast, atol=1e-12)
+    assert ref.max() > 0.01
+    for r, c in [(4, 8), (4, 12), (2, 3)]:
+        a, _ = O.receiver_obscurance(g, s, row=r + g.gy, col=c + g.gx)
+        assert abs(a - ref[r, c]) < 1e-12, (r, c, a, ref[r, c])

@@ -117,9 +117,12 @@ class Horizon:
 def start_horizon(p, v, t, c, s, *, from_receiver: bool = True) -> Horizon:
     """The horizon at the tangent plane, ``(-s, c) / |(c, s)|``, nothing integrated; the
     receiver itself as the previous sample (the sheet is continuous from ``P``), or none
-    for the far field alone (``from_receiver=False``)."""
+    for the far field alone (``from_receiver=False``). A normal perpendicular to the slice
+    plane (``c = s = 0``) gets ``(1, 0)``: its cosine weight is 0 over the whole
+    half-slice, so nothing can add to the integral (the fast path's rule)."""
     n = math.hypot(c, s)
-    return Horizon(p, v, t, c, s, (-s / n, c / n),
+    h = (-s / n, c / n) if n > 0 else (1.0, 0.0)
+    return Horizon(p, v, t, c, s, h,
                    p if from_receiver else (0.0, 0.0),
                    PREV_POINT if from_receiver else PREV_NONE)
 

@@ -291,9 +291,13 @@ class HorizonState:
     def __init__(self, p, vv, t, c, s, *, from_receiver: bool = True):
         self.p, self.v, self.t, self.c, self.s = p, vv, t, c, s
         # the horizon as the unit vector (cos theta_h, sin theta_h) in the (V, t) frame;
-        # it starts at the tangent direction (-s, c) / |(c, s)|, i.e. theta_n
+        # it starts at the tangent direction (-s, c) / |(c, s)|, i.e. theta_n; a normal
+        # perpendicular to the slice plane (c = s = 0, cosine weight 0 everywhere) gets
+        # (1, 0), where nothing rises above it
         norm = np.hypot(c, s)
-        self.h = np.stack([-s / norm, c / norm], axis=-1)
+        safe = np.where(norm > 0, norm, 1.0)
+        self.h = np.where((norm > 0)[..., None], np.stack([-s / safe, c / safe], axis=-1),
+                          np.array([1.0, 0.0]))
         shape = c.shape
         self.prev = p.copy() if from_receiver else np.zeros(shape + (2,))
         self.prev_kind = np.full(shape, PREV_POINT if from_receiver else PREV_NONE, np.int8)
