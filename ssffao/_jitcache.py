@@ -11,7 +11,8 @@ Two caches, kept apart so each can be moved or cleared alone:
     own ``NUMBA_CACHE_DIR`` is used as it is.
 ``SSFFAO_CACHE``
     Data: rendered G-buffers and ray-traced references of the evaluation
-    (:mod:`ssffao.evaluation`; default ``~/.cache/ssffao``).
+    (:mod:`ssffao.evaluation`; default ``~/.cache/ssffao/data``, a sibling of the
+    kernels' folder: removing either leaves the other).
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ __all__ = ["bench"]
               help="Rays per receiver and seed of the ground truth.")
 @click.option("--cache", type=click.Path(file_okay=False), default=None,
               help="Cache of G-buffers and references (default: $SSFFAO_CACHE or "
-                   "~/.cache/ssffao).")
+                   "~/.cache/ssffao/data).")
 @click.option("--scaling/--no-scaling", default=True, show_default=True,
               help="Run the scaling checks (radius, resolution, threads, skips).")
 @click.option("--threads", type=click.IntRange(1), default=None,

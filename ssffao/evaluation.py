@@ -3,8 +3,9 @@ G-buffers, and ray-traced references cached on disk.
 
 References are keyed by a hash of everything that determines them (depth, normals,
 camera, guard band, falloff, radius, rays, seed, receiver subset), so a cache entry is
-never stale. The cache folder is ``$SSFFAO_CACHE``, else ``~/.cache/ssffao``
-(``$XDG_CACHE_HOME/ssffao``); it is never inside the shared scene folder. Compiled kernels
+never stale. The cache folder is ``$SSFFAO_CACHE``, else ``~/.cache/ssffao/data``
+(``$XDG_CACHE_HOME/ssffao/data``, beside the kernels' ``numba`` folder, so that clearing
+one leaves the other); it is never inside the shared scene folder. Compiled kernels
 are cached apart from it (``SSFFAO_KERNEL_CACHE``, :mod:`ssffao._jitcache`). Entries are
 written atomically, so two processes filling the cache never see half a file.
 """
@@ -33,9 +34,9 @@ SHARED_SCENES = ("sponza", "sibenik", "conference", "cornell-box", "bunny", "dra
 
 def cache_dir(path=None) -> Path:
     """The data cache folder (``path``, else ``$SSFFAO_CACHE``, else
-    ``~/.cache/ssffao``), created if needed."""
+    ``~/.cache/ssffao/data``), created if needed."""
     from ._jitcache import cache_root
-    p = Path(path or os.environ.get("SSFFAO_CACHE") or cache_root())
+    p = Path(path or os.environ.get("SSFFAO_CACHE") or cache_root() / "data")
     p.mkdir(parents=True, exist_ok=True)
     return p
 

@@ -18,7 +18,12 @@ def test_kernel_and_data_caches_are_apart(tmp_path, monkeypatch):
     assert jc.kernel_cache_dir().parent == tmp_path / "k"
     assert jc.kernel_cache_dir().name == kernels.name  # keyed by the sources, not the place
     monkeypatch.delenv("SSFFAO_CACHE")
-    assert evaluation.cache_dir() == tmp_path / "xdg" / "ssffao"
+    assert evaluation.cache_dir() == tmp_path / "xdg" / "ssffao" / "data"
+    # siblings by default: neither folder holds the other
+    assert not jc.kernel_cache_dir().is_relative_to(evaluation.cache_dir())
+    monkeypatch.delenv("SSFFAO_KERNEL_CACHE")
+    assert not jc.kernel_cache_dir().is_relative_to(evaluation.cache_dir())
+    assert not evaluation.cache_dir().is_relative_to(jc.kernel_cache_dir().parent)
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
     assert jc.kernel_cache_dir() == tmp_path / "mine"
 

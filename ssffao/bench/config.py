@@ -60,7 +60,7 @@ class BenchConfig:
     scaling_repeats : int
     cache : str or None
         Cache folder of G-buffers and references (default ``$SSFFAO_CACHE`` or
-        ``~/.cache/ssffao``).
+        ``~/.cache/ssffao/data``).
     processes : int or None
         Worker processes of the ground-truth tracer (default: all cores).
     run_threads : int or None
