@@ -517,3 +517,35 @@ def test_bake_frame_warnings_are_notes(tmp_path):
     assert len(notes) == 1 and notes[0].startswith("note: ") and notes[0].endswith("(2 frames)")
     r = run_cli(*base, "--out", tmp_path / "o2", "-q")
     assert r.exit_code == 0 and "guard band" not in r.output
+
+
+def test_a_kinect_style_depth_png_in_millimetres(tmp_path):
+    """A 16-bit PNG of integer millimetres with 0 for holes (Kinect, RealSense, Open3D) is
+    read with the camera JSON's "depth_scale" (and "background": 0): depth = code x scale,
+    holes are sky. Without the key the error says what to give."""
+    from click.testing import CliRunner
+    from ssffao.cli import main
+    from ssffao.io import write_png
+    rng = np.random.default_rng(5)
+    mm = (2000 + 300 * rng.random((20, 32))).astype(np.uint16)
+    mm[6:12, 10:18] = 1500                       # a box in front
+    mm[0, :5] = 0                                # holes
+    write_png(tmp_path / "kinect.png", mm)
+    cam = {"fx": 30, "fy": 30, "cx": 16, "cy": 10, "guard": [2, 2], "depth_scale": 0.001,
+           "background": 0}
+    cj = camera_file(tmp_path, cam)
+    g = sio.gbuffer_from_depth_image(tmp_path / "kinect.png", cj)
+    finite = mm > 0
+    np.testing.assert_array_equal(g.depth[finite], mm[finite].astype(np.float64) * 0.001)
+    assert np.isinf(g.depth[~finite]).all()
+    r = CliRunner().invoke(main, ["ao", str(tmp_path / "kinect.png"), "--camera", str(cj),
+                                  "--out", str(tmp_path / "ao.npy"), "--radius", "0.5"])
+    assert r.exit_code == 0, r.output
+    ao = np.load(tmp_path / "ao.npy")
+    assert ao.shape == (16, 28) and ao.min() < 0.95
+    plain = camera_file(tmp_path, {k: v for k, v in cam.items() if k != "depth_scale"}, "p.json")
+    with pytest.raises(ValueError, match="depth_scale"):
+        sio.gbuffer_from_depth_image(tmp_path / "kinect.png", plain)
+    with pytest.raises(ValueError, match="depth_scale.*positive|must be positive"):
+        sio.gbuffer_from_depth_image(tmp_path / "kinect.png",
+                                     camera_file(tmp_path, dict(cam, depth_scale=0), "z.json"))

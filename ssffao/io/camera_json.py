@@ -54,6 +54,12 @@ Optional keys of every form:
 ``"background"``
     A stored depth value that marks sky exactly (``1.0`` window depth of a finite far
     plane, ``0`` in a linear render); such pixels become ``+inf``.
+``"depth_scale"``
+    View units per stored unit of a ``"linear"`` or ``"ray_length"`` depth image stored
+    as integers: ``0.001`` for a 16-bit depth PNG in millimetres (Kinect, RealSense, Open3D
+    write these; with ``"background": 0`` for their holes). A PNG with this key is read as
+    its plain 16-bit codes; without it, only a depth PNG that ssffao wrote (which stores
+    its own encoding) is read.
 ``"eye", "target", "up"`` or ``"camera_to_world"`` or ``"world_to_view"``
     Where the camera is (world space): a look-at (``up`` defaults to ``[0, 1, 0]``), or a
     rigid 4x4 matrix (row-major): ``camera_to_world`` is Blender's ``camera.matrix_world``
@@ -128,6 +134,7 @@ CAMERA_FIELDS = {
     "guard": Field("integers", n=2, lo=0), "guard_fraction": Field("number", lo=0.0),
     "depth": Field("string", choices=DEPTH_KINDS),
     "background": Field("number"),
+    "depth_scale": Field("number", **_POS),
     "eye": Field("vector"), "target": Field("vector"), "up": Field("vector"),
     "camera_to_world": Field("matrix", shape=(4, 4)),
     "world_to_view": Field("matrix", shape=(4, 4)),
@@ -255,9 +262,13 @@ def parse_camera(obj, *, size=None) -> dict:
     if depth_kind in ("gl_window", "ndc") and projection is None:
         raise ValueError(f"key 'depth' = {depth_kind!r} needs the 'projection' camera form "
                          "(the matrix decodes the depth)")
+    if "depth_scale" in v and depth_kind in ("gl_window", "ndc"):
+        raise ValueError(f"key 'depth_scale' applies to 'linear' and 'ray_length' depth, not "
+                         f"{depth_kind!r} (the projection decodes it)")
     return {"camera": camera, "gx": int(gx), "gy": int(gy), "size": size_out,
             "form": form.name, "projection": projection, "depth_kind": depth_kind,
-            "background": v.get("background"), "view_matrix": _view_matrix(v)}
+            "background": v.get("background"), "view_matrix": _view_matrix(v),
+            "depth_scale": v.get("depth_scale")}
 
 
 def _camera(form, v, width, height, gx, gy):

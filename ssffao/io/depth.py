@@ -103,9 +103,12 @@ def _widen(a):
     return a
 
 
-def read_depth(path, *, channel: str | None = None, notes: list | None = None) -> np.ndarray:
+def read_depth(path, *, channel: str | None = None, notes: list | None = None,
+               png_codes: bool = False) -> np.ndarray:
     """The stored depth of a depth image, ``(H, W)`` float32 or float64 (not yet linear:
-    see the camera JSON's ``"depth"``)."""
+    see the camera JSON's ``"depth"``). ``png_codes``: a PNG is read as its plain 16-bit
+    codes (integer depth in stored units, the camera JSON's ``"depth_scale"``), not as
+    a depth PNG of ssffao's encoding."""
     dpath = os.fspath(path)
     e = ext(dpath)
     if e == ".exr":
@@ -119,8 +122,8 @@ def read_depth(path, *, channel: str | None = None, notes: list | None = None) -
             notes.append(f"{dpath}: depth from EXR channel {name!r}")
         raw = chans[name]
     elif e == ".png":
-        from .png import read_depth_png
-        raw = read_depth_png(dpath)
+        from .png import read_depth_png, read_png_codes
+        raw = read_png_codes(dpath) if png_codes else read_depth_png(dpath)
     elif e == ".npz":
         raw = read_npz(dpath, channel, prefer=("depth",))
     else:
@@ -180,7 +183,7 @@ def camera_spec(camera, *, gx=None, gy=None, size=None) -> dict:
     if isinstance(camera, Camera):
         spec = {"camera": camera, "gx": gx or 0, "gy": gy or 0, "size": None,
                 "form": "Camera object", "projection": None, "depth_kind": "linear",
-                "background": None, "view_matrix": None}
+                "background": None, "view_matrix": None, "depth_scale": None}
         return spec
     if isinstance(camera, dict):
         spec = parse_camera(camera, size=size)
@@ -246,6 +249,8 @@ def _build(depth, spec, *, normals, normals_space, background, notes, where):
             d = raw
             if stored_bg is not None:
                 d = np.where(d == np.float64(stored_bg), np.inf, d)
+            if spec.get("depth_scale") is not None:
+                d = np.asarray(d, np.float64) * float(spec["depth_scale"])
             if kind == "ray_length":
                 d = linear_depth_from_ray_length(d, cam)
         elif kind == "gl_window":
@@ -337,7 +342,8 @@ def gbuffer_from_depth_image(depth_path, camera_json_path=None, *, camera=None,
     if (camera_json_path is None) == (camera is None):
         raise ValueError("give exactly one of camera_json_path and camera")
     spec = camera_spec(camera_json_path if camera is None else camera, gx=gx, gy=gy)
-    raw = read_depth(dpath, channel=channel, notes=notes)
+    raw = read_depth(dpath, channel=channel, notes=notes,
+                     png_codes=spec.get("depth_scale") is not None)
     where = f"depth image {dpath}"
     if spec["size"] is not None and (raw.shape[1], raw.shape[0]) != tuple(spec["size"]):
         src = (f"camera JSON {os.fspath(camera_json_path)}" if camera_json_path is not None

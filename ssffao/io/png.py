@@ -45,7 +45,7 @@ from ._common import as_image_array, ext, read_bytes
 from .atomic import atomic_write_bytes
 
 __all__ = ["PNG_DEPTH_ENCODINGS", "read_png", "write_png", "write_picture_png",
-           "read_depth_png", "write_depth_png", "read_ao_png", "write_ao_png"]
+           "read_depth_png", "read_png_codes", "write_depth_png", "read_ao_png", "write_ao_png"]
 
 PNG_DEPTH_ENCODINGS = ("linear", "inverse")
 
@@ -274,6 +274,17 @@ def _grey(path, codes, bits, colour, what):
     return codes
 
 
+def read_png_codes(path) -> np.ndarray:
+    """The plain codes of a 16-bit greyscale PNG as float64 ``(H, W)``: integer depth in
+    stored units (a camera JSON's ``"depth_scale"`` converts them), no encoding applied."""
+    codes, _, bits, colour = read_png(path, what="depth PNG")
+    codes = _grey(path, codes, bits, colour, "depth PNG")
+    if bits != 16:
+        raise ValueError(f"cannot read depth PNG {os.fspath(path)}: expected a 16-bit PNG, "
+                         f"got {bits}-bit")
+    return codes.astype(np.float64)
+
+
 def read_depth_png(path, *, encoding: str | None = None, near: float | None = None,
                    far: float | None = None) -> np.ndarray:
     """Read a 16-bit depth PNG written by :func:`write_depth_png`.
@@ -310,7 +321,9 @@ def read_depth_png(path, *, encoding: str | None = None, near: float | None = No
     if missing:
         raise ValueError(f"cannot read depth PNG {spath}: it does not store its depth encoding "
                          f"(missing text chunks {', '.join(missing)}); pass encoding=, near=, "
-                         "far= explicitly")
+                         "far= explicitly, or, for integer depth such as a Kinect's or a "
+                         "RealSense's millimetres, give the camera JSON \"depth_scale\": "
+                         "0.001 (and \"background\": 0 for its holes)")
     near_v, far_v = _check_near_far(given["encoding"], given["near"], given["far"],
                                     f"cannot read depth PNG {spath}")
     c = codes.astype(np.float64)
