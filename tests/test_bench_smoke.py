@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from ssffao.bench import quick_config, run_benchmark, select_methods
 
 
@@ -51,3 +53,33 @@ def test_bench_cli_json_quiet_and_threads(tmp_path):
     assert r.exit_code == 0, r.output
     assert r.stdout == "" and r.stderr == ""
     assert (tmp_path / "b" / "results.md").exists()
+
+
+def test_bench_outputs_are_written_atomically(tmp_path):
+    """A write of the benchmark's CSV, Markdown or plots that fails half-way leaves the
+    previous file as it was and no temporary behind (they go through atomic_target)."""
+    from ssffao.bench.plots import _save
+    from ssffao.bench.report import _write_csv
+
+    class Bad:
+        def __str__(self):
+            raise RuntimeError("cannot format this value")
+
+    path = tmp_path / "results.csv"
+    path.write_text("old\n")
+    with pytest.raises(RuntimeError, match="cannot format"):
+        _write_csv(path, [{"a": 1}, {"a": Bad()}], {})
+    assert path.read_text() == "old\n"
+
+    class Fig:
+        def savefig(self, target, format=None):
+            with open(target, "wb") as f:
+                f.write(b"half a PNG")
+            raise RuntimeError("the renderer failed")
+
+    png = tmp_path / "pareto.png"
+    png.write_bytes(b"old png")
+    with pytest.raises(RuntimeError, match="renderer"):
+        _save(Fig(), png)
+    assert png.read_bytes() == b"old png"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pareto.png", "results.csv"]

@@ -15,6 +15,13 @@ _COLORS = {"ours": "#d62728", "mipmap": "#1f77b4", "sparse": "#2ca02c", "dense":
            "ray-traced": "#7f7f7f"}
 
 
+def _save(fig, path) -> None:
+    """``fig`` as ``path`` (the format by its extension), written atomically."""
+    from ..io.atomic import atomic_target
+    with atomic_target(path, keep_extension=True) as tmp:
+        fig.savefig(tmp, format=Path(path).suffix.lstrip(".") or None)
+
+
 def _pareto_front(points):
     """Indices of the points no other point beats in both time and error."""
     order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
@@ -59,7 +66,7 @@ def _pareto_plots(result, out):
         ax.legend(fontsize=6)
         ax.set_title(f"{scene} {size}, {falloff} falloff: time against error", fontsize=9)
         path = out / f"pareto-{scene}-{size}-{falloff}.png"
-        fig.savefig(path)
+        _save(fig, path)
         files.append(path)
     return files
 
@@ -110,7 +117,7 @@ def _scaling_plots(result, out):
             ax.legend(fontsize=7)
         fig.suptitle(title, fontsize=9)
         path = out / f"scaling-{check}.png"
-        fig.savefig(path)
+        _save(fig, path)
         files.append(path)
 
     r0 = result.scaling[0]
@@ -142,7 +149,7 @@ def _scaling_plots(result, out):
         fig.suptitle(f"what the skips save: {rs[0]['method']}, {rs[0]['scene']} "
                      f"{rs[0]['size']} ({100 * rs[0]['sky']:.0f}% sky)", fontsize=9)
         path = out / "skips.png"
-        fig.savefig(path)
+        _save(fig, path)
         files.append(path)
     return files
 
@@ -192,4 +199,4 @@ def _scatter_figure(path, ao, truth, values, title, shape, machine, *, cmap, gro
         a.set_xticks([])
         a.set_yticks([])
     fig.suptitle(title, fontsize=9)
-    fig.savefig(path)
+    _save(fig, path)

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..io.atomic import atomic_write_text
 from .machine import machine_line
 from .plots import _pareto_plots, _scaling_plots
 from .scaling import _work
@@ -24,19 +26,21 @@ def _fmt_ms(ms):
 
 
 def _write_csv(path, rows, machine):
+    """``rows`` as CSV at ``path``, written atomically (a reader never sees half a file)."""
     if not rows:
-        path.write_text("")
+        atomic_write_text(path, "")
         return
     cols = []
     for r in rows:
         cols += [k for k in r if k not in cols]
     cols += ["machine"]
     line = machine_line(machine)
-    with open(path, "w", newline="") as fh:
-        wr = csv.DictWriter(fh, fieldnames=cols)
-        wr.writeheader()
-        for r in rows:
-            wr.writerow({**{k: ("" if v is None else v) for k, v in r.items()}, "machine": line})
+    buf = io.StringIO(newline="")
+    wr = csv.DictWriter(buf, fieldnames=cols)
+    wr.writeheader()
+    for r in rows:
+        wr.writerow({**{k: ("" if v is None else v) for k, v in r.items()}, "machine": line})
+    atomic_write_text(path, buf.getvalue())
 
 
 def _write_outputs(result: BenchResult, out: Path) -> list:
@@ -51,7 +55,7 @@ def _write_outputs(result: BenchResult, out: Path) -> list:
     files += _scaling_plots(result, out)
     if (out / "errors").is_dir():
         files += sorted((out / "errors").glob("*.png"))
-    (out / "results.md").write_text(_markdown(result, out))
+    atomic_write_text(out / "results.md", _markdown(result, out))
     files.append(out / "results.md")
     return files
 

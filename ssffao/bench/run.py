@@ -160,8 +160,10 @@ def _run(config: BenchConfig, out, log) -> BenchResult:
     result = BenchResult(rows, truths, scaling, targets, machine, config)
     result.files = _write_outputs(result, out)
     result.seconds = time.perf_counter() - t_start
-    # the run time is only known now: append it to the table
-    with open(out / "results.md", "a") as fh:
-        fh.write(f"\nThis run took {result.seconds / 60:.1f} min of wall time.\n")
+    # the run time is only known now: add it to the table (rewritten atomically)
+    from ..io.atomic import atomic_write_text
+    md = out / "results.md"
+    atomic_write_text(md, md.read_text() + f"\nThis run took {result.seconds / 60:.1f} min of "
+                      "wall time.\n")
     log(f"wrote {len(result.files)} files to {out} in {result.seconds / 60:.1f} min")
     return result

@@ -86,6 +86,7 @@ import numpy as np
 from ..camera import OrthographicCamera, PerspectiveCamera, camera_from_dict
 from ..constants import AO_ATOL, GOLDEN_FRAME_ATOL, GOLDEN_PROXY_TOL
 from ..gbuffer import GBuffer, unit_scale
+from ..io.atomic import atomic_target, atomic_write_text
 from ..settings import Settings
 
 __all__ = ["DATA_DIR", "CASES", "ORIENTATION", "description", "case_inputs", "record",
@@ -471,7 +472,8 @@ def write(out_dir=None, *, cases=None) -> Path:
     for name in names:
         g, s = case_inputs(name)
         arrays = record(g, s)
-        np.savez_compressed(out / f"{name}.npz", **arrays)
+        with atomic_target(out / f"{name}.npz", keep_extension=True) as tmp:
+            np.savez_compressed(tmp, **arrays)
         manifest["cases"][name] = {
             "description": description(name),
             "shape": list(g.shape), "guard": [g.gx, g.gy], "camera": _camera_dict(g.camera),
@@ -479,9 +481,8 @@ def write(out_dir=None, *, cases=None) -> Path:
             "arrays": {k: {"shape": list(v.shape), "dtype": str(v.dtype), "stage": _stage(k),
                            **_tolerance(k)} for k, v in arrays.items()},
         }
-    with open(out / "manifest.json", "w") as f:
-        json.dump(manifest, f, indent=1, sort_keys=True)
-        f.write("\n")
+    atomic_write_text(out / "manifest.json", json.dumps(manifest, indent=1, sort_keys=True)
+                      + "\n")
     return out
 
 
