@@ -12,98 +12,104 @@ what is known (float32's resolution: ``eps32 = 1.2e-7``, an ulp of ``6.1e-5`` px
 :mod:`ssffao.fast.constants`; the false occlusion measured on planes per method is a
 measurement, kept with the test kit (:data:`ssffao.testing.PLANE_TOLERANCE`).
 
-=======================  =================  ===================  ====================================
-name                     value              unit                 float32 port
-=======================  =================  ===================  ====================================
+=================================  =================  ===================  ====================================
+name                               value              unit                 float32 port
+=================================  =================  ===================  ====================================
 **sampling and geometry (both implementations)**
------------------------------------------------------------------------------------------------------
-``HULL_TOL``             ``1e-9``           px                   not measured; below float32's
-                                                                 resolution: a few ulp of the
-                                                                 coordinate, or the stencil's edge
-                                                                 kinds (no tolerance)
-``GRID_EPS``             ``1e-9``           px                   not measured; below float32's
-                                                                 resolution (as ``HULL_TOL``)
-``CROSSING_RATE_MIN``    ``1e-12``          edge crossings/px    not measured; float32 ``cos(pi/2)``
-                                                                 is ``-4.4e-8``: above the cut, but
-                                                                 its first crossing lies beyond any
-                                                                 near radius
-``EXIT_DISTANCE_MIN``    ``1e-12``          px                   not measured (test kit only)
-``LATTICE_MERGE``        ``1e-9``           px                   not measured; below float32's
-                                                                 resolution of ``t`` (ulp ``1.9e-6``
-                                                                 at 16 px)
-``CLIP_EPS``             ``1e-9``           fraction of ``QS``   not measured; ``1 - 1e-9`` is 1 in
-                                                                 float32, so the guard at the
-                                                                 segment's far end vanishes
-``EDGE_EPS``             ``1e-9``           rad (persp.),        not measured; a bin's sample on its
-                                            relative (ortho.)    ray is off it by rounding: a few
-                                                                 ulp, about ``1e-6`` in float32
-``NARROW_INTERVAL``      ``0.05``           rad                  the same (a choice of the
-                                                                 quadrature, not a guard)
-``NARROW_SIN``           ``sin(0.05)``      1                    the same, rounded to float32
-``K2_NEGLIGIBLE``        ``1e32``           1 (``(h / R)^2``)    not measured (``1e32`` itself fits
-                                                                 float32, whose largest value is
-                                                                 ``3.4e38``)
-``LEVEL_RUN_TIE``        ``1e-6``           bins                 not measured (fast path only: any
-                                                                 value above the rounding of the
-                                                                 closed form gives the same schedule)
-``SPLIT_WINDOW_TIE``     ``1e-9``           relative             not measured (fast path only: the
-                                                                 split-test skip's window bound adds
-                                                                 it to the level-rise distance; any
-                                                                 value above the rule's rounding)
-``TIE_RTOL``             ``1e-9``           relative             not measured; below ``eps32``
-``BENT_NORMAL_MIN``      ``1e-12``          1 (unit vectors)     not measured
+---------------------------------------------------------------------------------------------------------------
+``HULL_TOL``                       ``1e-9``           px                   not measured; below float32's
+                                                                           resolution: a few ulp of the
+                                                                           coordinate, or the stencil's edge
+                                                                           kinds (no tolerance)
+``GRID_EPS``                       ``1e-9``           px                   not measured; below float32's
+                                                                           resolution (as ``HULL_TOL``)
+``CROSSING_RATE_MIN``              ``1e-12``          edge crossings/px    not measured; float32 ``cos(pi/2)``
+                                                                           is ``-4.4e-8``: above the cut, but
+                                                                           its first crossing lies beyond any
+                                                                           near radius
+``EXIT_DISTANCE_MIN``              ``1e-12``          px                   not measured (test kit only)
+``LATTICE_MERGE``                  ``1e-9``           px                   not measured; below float32's
+                                                                           resolution of ``t`` (ulp ``1.9e-6``
+                                                                           at 16 px)
+``CLIP_EPS``                       ``1e-9``           fraction of ``QS``   not measured; ``1 - 1e-9`` is 1 in
+                                                                           float32, so the guard at the
+                                                                           segment's far end vanishes
+``EDGE_EPS``                       ``1e-9``           rad (persp.),        not measured; a bin's sample on its
+                                                      relative (ortho.)    ray is off it by rounding: a few
+                                                                           ulp, about ``1e-6`` in float32
+``NARROW_INTERVAL``                ``0.05``           rad                  the same (a choice of the
+                                                                           quadrature, not a guard)
+``NARROW_SIN``                     ``sin(0.05)``      1                    the same, rounded to float32
+``K2_NEGLIGIBLE``                  ``1e32``           1 (``(h / R)^2``)    not measured (``1e32`` itself fits
+                                                                           float32, whose largest value is
+                                                                           ``3.4e38``)
+``LEVEL_RUN_TIE``                  ``1e-6``           bins                 not measured (fast path only: any
+                                                                           value above the rounding of the
+                                                                           closed form gives the same schedule)
+``SPLIT_WINDOW_TIE``               ``1e-9``           relative             not measured (fast path only: the
+                                                                           split-test skip's window bound adds
+                                                                           it to the level-rise distance; any
+                                                                           value above the rule's rounding)
+``TIE_RTOL``                       ``1e-9``           relative             not measured; below ``eps32``
+``BENT_NORMAL_MIN``                ``1e-12``          1 (unit vectors)     not measured
 **input limits**
------------------------------------------------------------------------------------------------------
-``FOCAL_RANGE``          ``(1e-6, 1e12)``   px                   not measured
-``ASPECT_LIMIT``         ``1e3``            ratio                not measured
-``ORTHO_PIXEL_RANGE``    ``1e12``           ratio                not measured
-``DEPTH_EXPONENT_LIMIT`` ``450``            binary exponent      float32: about 60 (squares of
-                                                                 products within its 2^+-126)
-``UP_PARALLEL``          ``1e-9``           1 (unit vectors)     not measured
+---------------------------------------------------------------------------------------------------------------
+``FOCAL_RANGE``                    ``(1e-6, 1e12)``   px                   not measured
+``ASPECT_LIMIT``                   ``1e3``            ratio                not measured
+``ORTHO_PIXEL_RANGE``              ``1e12``           ratio                not measured
+``DEPTH_EXPONENT_LIMIT``           ``450``            binary exponent      float32: about 60 (squares of
+                                                                           products within its 2^+-126)
+``UP_PARALLEL``                    ``1e-9``           1 (unit vectors)     not measured
 **user falloff tables**
------------------------------------------------------------------------------------------------------
-``FALLOFF_ONE_TOL``      ``1e-6``           1 (``F``)            the same (above float32's rounding
-                                                                 of ``F`` near 1)
-``FALLOFF_RANGE_SLACK``  ``1e-12``          1 (``F``)            not measured; below ``eps32``
-``FALLOFF_RISE_SLACK``   ``1e-9``           1 (``F``)            not measured; below ``eps32``
-``DIVISION_FLOOR``       ``1e-300``         as the denominator   ``1e-300`` is 0 in float32: the
-                                                                 smallest normal float32, ``1.2e-38``
+---------------------------------------------------------------------------------------------------------------
+``FALLOFF_ONE_TOL``                ``1e-6``           1 (``F``)            the same (above float32's rounding
+                                                                           of ``F`` near 1)
+``FALLOFF_RANGE_SLACK``            ``1e-12``          1 (``F``)            not measured; below ``eps32``
+``FALLOFF_RISE_SLACK``             ``1e-9``           1 (``F``)            not measured; below ``eps32``
+``DIVISION_FLOOR``                 ``1e-300``         as the denominator   ``1e-300`` is 0 in float32: the
+                                                                           smallest normal float32, ``1.2e-38``
 **files**
------------------------------------------------------------------------------------------------------
-``AO_SLACK``             ``1e-6``           1 (visibility)       the same (above float32's rounding
-                                                                 near 1, ``6e-8``)
-``RIGID_ATOL``           ``1e-5``           1 (``R R^T - I``)    the same: it admits a rotation
-                                                                 stored in float32
-``CAMERA_MATCH_TOL``     ``1e-9``           relative and abs.    not measured
+---------------------------------------------------------------------------------------------------------------
+``AO_SLACK``                       ``1e-6``           1 (visibility)       the same (above float32's rounding
+                                                                           near 1, ``6e-8``)
+``RIGID_ATOL``                     ``1e-5``           1 (``R R^T - I``)    the same: it admits a rotation
+                                                                           stored in float32
+``CAMERA_MATCH_TOL``               ``1e-9``           relative and abs.    not measured
 **ray-traced ground truth (Embree, itself single precision)**
------------------------------------------------------------------------------------------------------
-``ORIGIN_OFFSET``        ``1e-4``           relative             the same: chosen for Embree's
-                                                                 float32
-``INSIDE_PROBE``         ``0.05``           pixel footprints     the same: chosen for Embree's
-                                                                 float32
+---------------------------------------------------------------------------------------------------------------
+``ORIGIN_OFFSET``                  ``1e-4``           relative             the same: chosen for Embree's
+                                                                           float32
+``INSIDE_PROBE``                   ``0.05``           pixel footprints     the same: chosen for Embree's
+                                                                           float32
 **procedural scenes**
------------------------------------------------------------------------------------------------------
-``DEGENERATE_AREA``      ``1e-12``          scene units^2        none (scene construction, not
-                                                                 ported)
-``WALL_SLACK``           ``1e-9``           scene units          none (scene construction)
-``GROUND_OFFSET``        ``1e-4``           model sizes          none (scene construction)
+---------------------------------------------------------------------------------------------------------------
+``DEGENERATE_AREA``                ``1e-12``          scene units^2        none (scene construction, not
+                                                                           ported)
+``WALL_SLACK``                     ``1e-9``           scene units          none (scene construction)
+``GROUND_OFFSET``                  ``1e-4``           model sizes          none (scene construction)
 **agreement (test kit, golden vectors)**
------------------------------------------------------------------------------------------------------
-``AO_ATOL``              ``1e-9``           1 (``A``)            measured for the running sums alone:
-                                                                 ``2e-6`` with Kahan or float64 sums,
-                                                                 ``1e-3`` with plain float32 sums at
-                                                                 2048 lines (docs/stability.md); a
-                                                                 whole float32 port: not measured
-``GOLDEN_FRAME_ATOL``    ``1e-12``          1 (frames, ``W``)    not measured
-``GOLDEN_PROXY_TOL``     ``1e-10``          view units, rel.     not measured
-``STAGE_RTOL``           ``1e-12``          relative             not measured
-``PLANE_RTOL``           ``1e-9``           relative             not measured (the check adds 64 ulp
-                                                                 of the depth's own dtype)
-``SKIP_PREDICATE_RTOL``  ``1e-12``          relative             not measured (test kit only)
-``BENT_MOMENT_MIN``      ``1e-12``          of the full moment   not measured; a few ulp of float32
-``QUADRATURE_START``     ``1e-9``           relative to the      none (the test kit's quadrature
-                                            scene's extent       answers, computed in float64)
-=======================  =================  ===================  ====================================
+---------------------------------------------------------------------------------------------------------------
+``AO_ATOL``                        ``1e-9``           1 (``A``)            measured for the running sums alone:
+                                                                           ``2e-6`` with Kahan or float64 sums,
+                                                                           ``1e-3`` with plain float32 sums at
+                                                                           2048 lines (docs/stability.md); a
+                                                                           whole float32 port: not measured
+``PROXY_AO_ATOL``                  ``1e-6``           1 (``A``)            not measured (a port's maxima may tie
+                                                                           differently, as the fast path's)
+``WEIGHT_ATOL``                    ``1e-12``          rad (``W``)          not measured
+``STEP_PROFILE_ERROR``             ``0.06``           1 (``A``) x nodes^2  the same (the midpoint rule's error,
+                                                                           not rounding)
+``STEP_PROFILE_RATIONAL_ERROR``    ``2e-6``           1 (``A``)            not measured
+``GOLDEN_FRAME_ATOL``              ``1e-12``          1 (frames, ``W``)    not measured
+``GOLDEN_PROXY_TOL``               ``1e-10``          view units, rel.     not measured
+``STAGE_RTOL``                     ``1e-12``          relative             not measured
+``PLANE_RTOL``                     ``1e-9``           relative             not measured (the check adds 64 ulp
+                                                                           of the depth's own dtype)
+``SKIP_PREDICATE_RTOL``            ``1e-12``          relative             not measured (test kit only)
+``BENT_MOMENT_MIN``                ``1e-12``          of the full moment   not measured; a few ulp of float32
+``QUADRATURE_START``               ``1e-9``           relative to the      none (the test kit's quadrature
+                                                      scene's extent       answers, computed in float64)
+=================================  =================  ===================  ====================================
 """
 
 from __future__ import annotations
@@ -119,7 +125,9 @@ __all__ = [
     "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
-    "AO_ATOL", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL", "PLANE_RTOL",
+    "AO_ATOL", "PROXY_AO_ATOL", "WEIGHT_ATOL", "STEP_PROFILE_ERROR",
+    "STEP_PROFILE_RATIONAL_ERROR", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL",
+    "PLANE_RTOL",
     "SKIP_PREDICATE_RTOL", "BENT_MOMENT_MIN",
     "QUADRATURE_START",
 ]
@@ -270,6 +278,26 @@ AO_ATOL = 1e-9
 
 #: Golden vectors: frames and slice weights, absolute (unit vectors, angles in radians).
 GOLDEN_FRAME_ATOL = 1e-12
+
+#: Per-pixel AO of the fast path against the reference for the proxy methods (ssffao,
+#: mipmap): a near-tie in the horizon raise test or in the choice of a bin's highest point
+#: can resolve differently in two implementations one rounding apart (on a plane every
+#: sample of a bin ties; the property search found such a pixel of a fronto-parallel
+#: plane, B0 = 1, LOD). Dense and sparse (no maxima to choose) are held to ``AO_ATOL``.
+PROXY_AO_ATOL = 1e-6
+
+#: Slice weights ``W_j`` of the fast path against the reference, radians.
+WEIGHT_ATOL = GOLDEN_FRAME_ATOL
+
+#: ``|A - A_exact| <= STEP_PROFILE_ERROR / nodes^2`` in the test kit's step profile for a
+#: falloff integrated by the composite midpoint rule: its error on the raised intervals
+#: falls as ``1 / nodes^2`` (the measured values are in ``tests/test_testing_known.py``).
+STEP_PROFILE_ERROR = 0.06
+
+#: The step profile's bound with ``piece_integral="closed_form"`` (the rational falloff's
+#: wide pieces integrated exactly): what is left is the single node of pieces narrower
+#: than ``NARROW_INTERVAL``.
+STEP_PROFILE_RATIONAL_ERROR = 2e-6
 
 #: Golden vectors: proxy points, supports and sums, absolute (view units) and relative.
 GOLDEN_PROXY_TOL = 1e-10

@@ -41,15 +41,9 @@ __all__ = ["slice_obscurance", "step_profile", "step_profile_obscurance",
            "unit_bins_settings", "check_unit_bins", "STEP_PROFILE_ERROR",
            "STEP_PROFILE_RATIONAL_ERROR", "PIT_TOLERANCE", "step_profile_tolerance"]
 
-STEP_PROFILE_ERROR = 0.06
-"""``|A - A_exact| <= STEP_PROFILE_ERROR / nodes^2`` in :func:`check_step_profile` for a
-falloff integrated by the composite midpoint rule: its error on the raised intervals falls
-as ``1 / nodes^2`` (the measured values are in ``tests/test_testing_known.py``)."""
-
-STEP_PROFILE_RATIONAL_ERROR = 2e-6
-"""``|A - A_exact|`` bound with ``piece_integral="closed_form"`` (the rational falloff's
-wide pieces integrated exactly): what is left is the single node of pieces narrower than
-``NARROW_INTERVAL``."""
+# the step profile's error bounds live with every other tolerance, in ssffao.constants
+# (their values, units and reasons); importable here as before
+from ..constants import STEP_PROFILE_ERROR, STEP_PROFILE_RATIONAL_ERROR  # noqa: E402
 
 PIT_TOLERANCE = AO_ATOL
 """``|A - A_exact|`` bound of :func:`check_pit`: with ``F = 1`` the raised intervals are

@@ -6,16 +6,9 @@ from __future__ import annotations
 from ..constants import AO_ATOL  # noqa: F401  (absolute AO tolerance against the reference)
 from ..constants import GOLDEN_FRAME_ATOL, STAGE_RTOL  # noqa: F401
 
-PROXY_AO_ATOL = 1e-6
-"""Per-pixel AO of the fast path against the reference for the proxy methods (ssffao,
-mipmap). A near-tie in the horizon raise test or in the choice of a bin's highest point
-can resolve differently in the two implementations (one rounding apart): on a plane every
-sample of a bin ties, and the property search found a pixel of a fronto-parallel plane
-(B0 = 1, LOD) where the two picked different points, A = 1.22e-5 against 1.15e-5. Dense
-and sparse (no maxima to choose) are held to :data:`AO_ATOL`."""
-
-WEIGHT_ATOL = GOLDEN_FRAME_ATOL
-"""Slice weights ``W_j`` of the fast path against the reference, radians (1e-12)."""
+# the test kit's own agreement tolerances live with every other tolerance, in
+# ssffao.constants (their values, units and reasons); importable here as before
+from ..constants import PROXY_AO_ATOL, WEIGHT_ATOL  # noqa: E402,F401
 
 # Worst false occlusion of a plane measured over a large sweep (tests/property/README.md),
 # with headroom; keys (method, views). Dense is exact to rounding.
