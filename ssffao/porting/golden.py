@@ -414,11 +414,13 @@ def _stage(key):
 _STAGE_ORDER = ("1 receivers", "2 slices", "4 proxy", "3 near field",
                 "5a far-field samples", "5 far field", "6 combination")
 
+# the far field's per-sample arrays, in the order they are compared
+_SAMPLE_KEYS = ("far_count", "far_level", "far_bin", "far_valid", "far_point", "far_integral")
+
 
 def _ordered(keys):
     """Keys in pipeline order (within the proxy: level by level, valid flags first)."""
     kind = {"valid": 0, "points": 1, "support": 2, "sums": 3, "counts": 4}
-    samples = ("far_count", "far_level", "far_bin", "far_valid", "far_point", "far_integral")
 
     def rank(k):
         st = _STAGE_ORDER.index(_stage(k))
@@ -428,8 +430,8 @@ def _ordered(keys):
             return (st, _orientation_of(k), 2, int(lv), kind[what])
         if base in ("grid", "proxy_k0"):
             return (st, _orientation_of(k), 1, 0, 0)
-        if k in samples:
-            return (st, 0, 0, 0, samples.index(k))
+        if k in _SAMPLE_KEYS:
+            return (st, 0, 0, 0, _SAMPLE_KEYS.index(k))
         return (st, 0, 0, 0, sorted(keys).index(k))
     return sorted((k for k in keys if _stage(k) != "0 input"), key=rank)
 
@@ -518,8 +520,9 @@ def stored_inputs(case: str, data_dir=None):
 
 # -- comparison ---------------------------------------------------------------------------
 
-def _compare_one(case, key, got, exp, tol, mask=None):
-    """``None`` or a message naming the first differing index."""
+def _compare_one(case, key, got, exp, tol, mask=None, locate=None):
+    """``None`` or a message naming the first differing index (and, with ``locate``, what
+    ``locate(index)`` says of it)."""
     stage = _stage(key)
     got = np.asarray(got)
     exp = np.asarray(exp)
@@ -544,7 +547,8 @@ def _compare_one(case, key, got, exp, tol, mask=None):
     first = tuple(int(i) for i in np.argwhere(bad)[0])
     return (f"{where}: {int(bad.sum())} of {bad.size} entries differ "
             f"(atol={tol['atol']:g}, rtol={tol['rtol']:g}); first at index {first}: "
-            f"port {got[first].item()!r} vs reference {exp[first].item()!r}")
+            f"port {got[first].item()!r} vs reference {exp[first].item()!r}"
+            + (locate(first) if locate is not None else ""))
 
 
 def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None) -> list:
@@ -569,19 +573,18 @@ def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None) -> li
             mask = exp[key.rsplit("_", 1)[0] + "_valid"][..., None]
         if key == "far_point":
             mask = exp["far_valid"][:, None]
-        msg = _compare_one(case, key, arrays[key], exp[key], _tolerance(key), mask)
+        locate = None
+        if key in _SAMPLE_KEYS and key != "far_count":
+            def locate(first):
+                return _sample_location(exp, first[0])
+        msg = _compare_one(case, key, arrays[key], exp[key], _tolerance(key), mask, locate)
         if msg and key == "far_count":
             # the flat per-sample arrays cannot be aligned: they are not compared
             counts_differ = True
             msg += " (the other per-sample arrays are not compared)"
-        elif msg and key in _SAMPLE_KEYS and "first at index" in msg:
-            msg += _sample_location(exp, int(msg.split("first at index (")[1].split(",")[0]))
         if msg:
             problems.append(msg)
     return problems
-
-
-_SAMPLE_KEYS = ("far_count", "far_level", "far_bin", "far_valid", "far_point", "far_integral")
 
 
 def _sample_location(exp, t: int) -> str:
