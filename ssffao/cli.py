@@ -371,7 +371,7 @@ def _run_ao(gbuffer, method, settings, impl, out: Output, threads=None, bent_nor
             close()
     for w in caught:
         out.note(str(w.message))
-    if impl == "fast":
+    if compiling:
         mark_compiled(method)
     res.compiled = compiling
     return res

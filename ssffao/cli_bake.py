@@ -155,10 +155,12 @@ def bake(inputs, out_dir, camera, depth_channel, background, normals_template,
     if radius is None:
         o.note("no --radius given; each frame uses the radius stored with its G-buffer or "
                "scene, else a quarter of its median depth (the manifest records it)")
+    compiling = False
     if method != OBJECT_SPACE and impl == "fast":
         from ._jitcache import kernels_cached
         from .cli import _compile_note
-        if not kernels_cached(method):
+        compiling = not kernels_cached(method)
+        if compiling:
             o.status(_compile_note(method))
     t0 = time.perf_counter()
     caught = []
@@ -185,7 +187,7 @@ def bake(inputs, out_dir, camera, depth_channel, background, normals_template,
         _warnings_as_notes(caught, o)
     elapsed = time.perf_counter() - t0
     counts = {s: sum(r["status"] == s for r in rows) for s in ("ok", "skipped", "failed")}
-    if counts["ok"] and method != OBJECT_SPACE and impl == "fast" and not scheduler:
+    if compiling and counts["ok"] and not scheduler:
         from ._jitcache import mark_compiled
         mark_compiled(method)
     for r in rows:
