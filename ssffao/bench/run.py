@@ -12,6 +12,7 @@ import numpy as np
 
 from ..evaluation import scene_gbuffer
 from ..falloff import make_falloff
+from ..io.atomic import atomic_write_text
 from ..metrics import error_summary
 from .config import BenchConfig
 from .machine import machine_info, machine_line
@@ -161,7 +162,6 @@ def _run(config: BenchConfig, out, log) -> BenchResult:
     result.files = _write_outputs(result, out)
     result.seconds = time.perf_counter() - t_start
     # the run time is only known now: add it to the table (rewritten atomically)
-    from ..io.atomic import atomic_write_text
     md = out / "results.md"
     atomic_write_text(md, md.read_text() + f"\nThis run took {result.seconds / 60:.1f} min of "
                       "wall time.\n")
