@@ -24,7 +24,7 @@ from . import validation as V
 from .falloff import FALLOFF_NAMES
 from .settings import METHODS
 
-AO_OUT_HELP = (".npy, .npz, .pfm, .exr (float32 visibility of the inner image) or .png "
+AO_OUT_HELP = (".npy, .npz, .pfm, .exr, .tif (float32 visibility of the inner image) or .png "
                "(8-bit, --bits 16)")
 
 
@@ -723,7 +723,7 @@ def compare(ao, ref, gbuffer, camera, background, depth_channel, channel, flip_y
               help="Bits per pixel of PNG outputs.")
 @click.option("--bent-normals", "bent_out", type=click.Path(dir_okay=False), default=None,
               help="Also write the bent normals (unit view-space vectors, the mean "
-                   "unoccluded direction): .npy, .npz, .pfm, .exr (float32 x, y, z) or .png "
+                   "unoccluded direction): .npy, .npz, .pfm, .exr, .tif (float32 x, y, z) or .png "
                    "(8-bit RGB (n + 1) / 2).")
 @_threads_option
 @click.option("--stats", "show_stats", is_flag=True, help="Print what was sampled and skipped.")

@@ -190,7 +190,7 @@ def test_no_command_writes_over_its_input(frame, tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--out", "a.tif"], "extension must be one of .npy, .npz, .pfm, .exr, .png"),
+    (["--out", "a.jpg"], "extension must be one of .npy, .npz, .pfm, .exr, .png, .tif, .tiff"),
     (["--out", "a.npy", "--png", "a.jpg"], "extension must be one of .png"),
     (["--out", "no/such/folder/a.npy"], "does not exist"),
     (["--out", "a.npy", "--png", "no/such/a.png"], "does not exist"),

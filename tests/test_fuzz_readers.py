@@ -69,7 +69,7 @@ def valid_bytes(kind: str) -> bytes:
         with OpenEXR.File(hdr, {"ViewLayer.Depth.Z": z, "ViewLayer.Normal.X": z,
                                 "ViewLayer.Normal.Y": z, "ViewLayer.Normal.Z": z}) as f:
             f.write(p)
-    else:  # depth.npy, depth.npz, depth.pfm, depth.exr, rgb.pfm
+    else:  # depth.npy, depth.npz, depth.pfm, depth.exr, rgb.pfm, depth.tif, rgb.tif
         stem, ext = kind.split(".")
         p += "." + ext
         a = np.dstack([d, d, d]) if stem == "rgb" else d
@@ -212,9 +212,11 @@ def _normals_ok(n):
 # (reader, the kinds of seed files it gets, extension, check of a successful result)
 READERS = [
     ("read_image", sio.read_image,
-     ["depth.npy", "depth.npz", "depth.pfm", "depth.exr", "depth.png", "rgba.png"], _array_ok),
+     ["depth.npy", "depth.npz", "depth.pfm", "depth.exr", "depth.png", "rgba.png", "depth.tif"],
+     _array_ok),
     ("load_ao", sio.load_ao,
-     ["depth.npy", "depth.npz", "rgb.pfm", "depth.exr", "ao.png", "rgba.png"], _ao_ok),
+     ["depth.npy", "depth.npz", "rgb.pfm", "depth.exr", "ao.png", "rgba.png", "rgb.tif"],
+     _ao_ok),
     ("read_depth_png", sio.read_depth_png, ["depth.png"], _depth_ok),
     ("read_ao_png", sio.read_ao_png, ["ao.png"], _ao_ok),
     ("read_metadata", sio.read_metadata, ["depth.png", "depth.exr"], _meta_ok),
@@ -223,8 +225,10 @@ READERS = [
     ("load_gbuffer", load_gbuffer, ["gbuffer.npz"], _gbuffer_ok),
     ("gbuffer_from_depth_image",
      lambda p: sio.gbuffer_from_depth_image(p, camera=_CAMERA),
-     ["depth.npy", "depth.npz", "depth.pfm", "multilayer.exr", "depth.png"], _gbuffer_ok),
-    ("read_normals", sio.read_normals, ["multilayer.exr", "rgba.png", "rgb.pfm"], _normals_ok),
+     ["depth.npy", "depth.npz", "depth.pfm", "multilayer.exr", "depth.png", "depth.tif"],
+     _gbuffer_ok),
+    ("read_normals", sio.read_normals, ["multilayer.exr", "rgba.png", "rgb.pfm", "rgb.tif"],
+     _normals_ok),
 ]
 CASES = [(name, fn, kind, check) for name, fn, kinds, check in READERS for kind in kinds]
 

@@ -238,8 +238,8 @@ def test_png_raw_round_trip(tmp_path):
 
 
 def test_write_validation(tmp_path):
-    with pytest.raises(ValueError, match="unsupported image format '.tif'"):
-        sio.write_image(tmp_path / "a.tif", np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="unsupported image format '.jpg'"):
+        sio.write_image(tmp_path / "a.jpg", np.zeros((2, 2)))
     with pytest.raises(ValueError, match="unsupported image format"):
         sio.read_image(tmp_path / "a.bmp")
     with pytest.raises(ValueError, match=r"\(H, W\) or"):
@@ -255,7 +255,7 @@ def test_write_validation(tmp_path):
 
 def test_extension_is_case_insensitive(tmp_path):
     a = np.arange(4.0, dtype=np.float32).reshape(2, 2)
-    for ext in (".NPY", ".Pfm", ".EXR"):
+    for ext in (".NPY", ".Pfm", ".EXR", ".TIF"):
         sio.write_image(tmp_path / f"u{ext}", a)
         np.testing.assert_array_equal(sio.read_image(tmp_path / f"u{ext}"), a)
 

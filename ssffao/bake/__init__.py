@@ -26,7 +26,7 @@ Inputs
 order with one name per frame (the file stem):
 
 * G-buffer ``.npz`` files (:func:`ssffao.gbuffer.load_gbuffer`);
-* depth images (``.npy``, ``.pfm``, ``.exr``, ``.png``) with a camera JSON
+* depth images (``.npy``, ``.pfm``, ``.exr``, ``.png``, ``.tif``) with a camera JSON
   (:func:`ssffao.io.read_camera_json`): the one given as ``camera=``, else a
   ``camera.json`` in the image's folder; converted by
   :func:`ssffao.io.gbuffer_from_depth_image`;

@@ -16,7 +16,7 @@ from .paths import (DEFAULT_UP, ORBIT_PLACEMENT, _free_orbit, _is_camera_path, _
 __all__ = ["Frame", "discover_frames", "GBUFFER_SUFFIXES", "DEPTH_SUFFIXES"]
 
 GBUFFER_SUFFIXES = (".npz",)
-DEPTH_SUFFIXES = (".npy", ".pfm", ".exr", ".png")
+DEPTH_SUFFIXES = (".npy", ".pfm", ".exr", ".png", ".tif", ".tiff")
 
 
 # -- frames ---------------------------------------------------------------------------

@@ -10,6 +10,7 @@ Everything ssffao reads or writes from disk, other than the G-buffer ``.npz`` of
 :mod:`~ssffao.io.pfm`      portable float maps
 :mod:`~ssffao.io.exr`      OpenEXR
 :mod:`~ssffao.io.png`      PNG through Pillow: 16-bit depth with its encoding, AO, pictures
+:mod:`~ssffao.io.tiff`     TIFF through tifffile: float or integer depth, AO, normals
 :mod:`~ssffao.io.ao`       AO results: :func:`save_ao`, :func:`load_ao`
 :mod:`~ssffao.io.jsonfile` the one JSON reader
 :mod:`~ssffao.io.schema`   the declarative JSON object validator
@@ -39,6 +40,7 @@ from .exr import read_exr, write_exr
 from .images import read_image, read_metadata, write_image
 from .jsonfile import read_json
 from .pfm import read_pfm, write_pfm
+from .tiff import read_tiff, write_tiff
 from .png import read_ao_png, read_depth_png, write_ao_png, write_depth_png, write_picture_png, \
     write_png
 
@@ -55,6 +57,8 @@ __all__ = [
     "read_metadata",
     "read_pfm",
     "write_pfm",
+    "read_tiff",
+    "write_tiff",
     "read_exr",
     "write_exr",
     "read_depth_png",

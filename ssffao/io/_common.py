@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-IMAGE_EXTENSIONS = (".npy", ".npz", ".pfm", ".exr", ".png")
+IMAGE_EXTENSIONS = (".npy", ".npz", ".pfm", ".exr", ".png", ".tif", ".tiff")
 
 
 def ext(path) -> str:

@@ -1,9 +1,10 @@
 """AO results: visibility ``1 - A`` in ``[0, 1]`` of the inner image.
 
 :func:`save_ao` writes float32 ``.npy`` / ``.npz`` (key ``"ao"``) / ``.pfm`` / ``.exr``
-(``half=True`` for float16) or a PNG (8-bit, ``bits=16`` for 16). :func:`load_ao` reads
-those and what other renderers write: any grey PNG, an RGB(A) PNG or a colour EXR (one
-channel taken: ``channel=``, or any one when they are all equal).
+(``half=True`` for float16) / ``.tif`` or a PNG (8-bit, ``bits=16`` for 16).
+:func:`load_ao` reads those and what other renderers write: any grey PNG, an RGB(A) PNG,
+a colour EXR (one channel taken: ``channel=``, or any one when they are all equal), a
+float TIFF as stored, an integer TIFF as ``code / (2^bits - 1)`` like a PNG.
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ _RGBA = "RGBA"
 def save_ao(path, ao, **opts) -> None:
     """Save an AO result (visibility in ``[0, 1]``) atomically.
 
-    ``.npy`` / ``.npz`` (key ``"ao"``) / ``.pfm`` / ``.exr`` store float32 (``.exr``
-    accepts ``half=True``); ``.png`` is an 8-bit picture (``bits=16`` for more).
+    ``.npy`` / ``.npz`` (key ``"ao"``) / ``.pfm`` / ``.exr`` / ``.tif`` store float32
+    (``.exr`` accepts ``half=True``); ``.png`` is an 8-bit picture (``bits=16`` for more).
 
     Parameters
     ----------
@@ -68,8 +69,9 @@ def load_ao(path, *, channel: str | None = None) -> np.ndarray:
     Parameters
     ----------
     path : str or os.PathLike
-        ``.npy``, ``.npz`` (key ``"ao"``, else the only array), ``.pfm``, ``.exr`` or
-        ``.png``. PNG codes are divided by ``2^bits - 1``.
+        ``.npy``, ``.npz`` (key ``"ao"``, else the only array), ``.pfm``, ``.exr``,
+        ``.png``, ``.tif`` or ``.tiff``. PNG codes and integer TIFF samples are divided by
+        ``2^bits - 1``.
     channel : str, optional
         For colour images (RGB(A) PNG, EXR, 3-channel PFM): the channel holding the AO
         (``"R"``, ``"G"``, ``"B"``, ``"A"``, or an EXR channel name). By default a colour
@@ -109,6 +111,13 @@ def load_ao(path, *, channel: str | None = None) -> np.ndarray:
             a = a.astype(np.float64)
     elif e == ".npz":
         a = read_npz(path, None, prefer=("ao",))
+    elif e in (".tif", ".tiff"):
+        from .tiff import read_tiff
+        a = read_tiff(path)
+        if a.dtype.kind in "iub":
+            if a.dtype.kind == "i" and a.min() < 0:
+                raise ValueError(f"{where}: negative integer samples")
+            a = a.astype(np.float64) / float(np.iinfo(a.dtype).max if a.dtype != bool else 1)
     elif e in AO_EXTENSIONS:
         a = read_image(path)
     else:
@@ -124,7 +133,7 @@ def save_bent_normals(path, normals, **opts) -> None:
     """Save bent normals ``(H, W, 3)`` (unit view-space vectors; sky 0) atomically.
 
     ``.npy`` / ``.npz`` (key ``"bent_normals"``) / ``.pfm`` / ``.exr`` (channels R, G, B
-    = x, y, z; ``half=True`` for float16) store the vectors as float32; ``.png`` stores
+    = x, y, z; ``half=True`` for float16) / ``.tif`` store the vectors as float32; ``.png`` stores
     the usual normal-map encoding, 8-bit RGB ``round(255 (n + 1) / 2)`` (sky: mid grey).
     """
     e = ext(path)

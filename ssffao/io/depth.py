@@ -14,7 +14,8 @@ called ``<layer>.Depth.Z`` (Blender's multilayer files: ``ViewLayer.Depth.Z``) o
 Half-float depth is widened to float32 before anything else touches it. A ``.png`` must
 be an ssffao depth PNG (:func:`~ssffao.io.png.write_depth_png`), which stores its
 encoding. Other formats hold one channel (a colour array is accepted when its channels
-are equal).
+are equal). A TIFF of integer samples (16-bit millimetres, as depth sensors write) is
+depth in stored units, times the camera JSON's ``"depth_scale"`` when it has one.
 
 Sky
 ---
@@ -27,7 +28,8 @@ Normals
 -------
 :func:`read_normals` reads a normal pass: an EXR's ``<layer>.Normal.X/Y/Z``,
 ``N.X/Y/Z``, ``X, Y, Z`` or ``R, G, B`` channels (``channel=`` names the layer); a float
-``(H, W, 3)`` image as is; an 8/16-bit RGB PNG decoded as ``n = 2 code / max - 1``.
+``(H, W, 3)`` image as is; an 8/16-bit RGB PNG or integer RGB TIFF decoded as
+``n = 2 code / max - 1``.
 ``normals_space="view"`` (default) takes them as ssffao view-space normals (Blender's and
 OpenGL's camera space: x right, y up, the camera looking along -z);
 ``"world"`` rotates them into view space with the camera's placement (the camera JSON's
@@ -169,6 +171,8 @@ def read_normals(path, *, channel: str | None = None) -> np.ndarray:
         return 2 * codes[..., :3].astype(np.float64) / ((1 << bits) - 1) - 1
     else:
         a = read_npz(npath, channel, prefer=("normals",)) if e == ".npz" else read_image(npath)
+        if e in (".tif", ".tiff") and a.ndim == 3 and a.dtype.kind == "u":
+            return 2 * a.astype(np.float64) / np.iinfo(a.dtype).max - 1
         if a.ndim != 3 or a.shape[2] != 3 or a.dtype.kind != "f":
             raise ValueError(f"normals {npath} must be a float (H, W, 3) image, got dtype "
                              f"{a.dtype} shape {a.shape}")

@@ -14,6 +14,8 @@ arrays are ``(H, W)`` scalars (depth, AO) or ``(H, W, 3)`` vectors (normals):
     here is decoded when ssffao wrote it (depth, AO) and returned as its raw
     ``uint8`` / ``uint16`` codes otherwise; a float array written to ``.png`` becomes a
     16-bit depth PNG, an integer one raw codes.
+``.tif``, ``.tiff``
+    :mod:`ssffao.io.tiff`: read as stored (float or integer samples), written as is.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ def read_image(path, *, key: str | None = None, channel: str | None = None) -> n
     Parameters
     ----------
     path : str or os.PathLike
-        A ``.npy``, ``.npz``, ``.pfm``, ``.exr`` or ``.png`` file.
+        A ``.npy``, ``.npz``, ``.pfm``, ``.exr``, ``.png``, ``.tif`` or ``.tiff`` file.
     key : str, optional
         ``.npz`` only: the array to read (default ``"depth"``, else ``"ao"``, else the
         only array).
@@ -76,6 +78,9 @@ def read_image(path, *, key: str | None = None, channel: str | None = None) -> n
     if e == ".png":
         from .png import read_png_any
         return read_png_any(path)
+    if e in (".tif", ".tiff"):
+        from .tiff import read_tiff
+        return read_tiff(path)
     raise unsupported(path)
 
 
@@ -85,7 +90,8 @@ def write_image(path, array, **opts) -> None:
     Parameters
     ----------
     path : str or os.PathLike
-        Destination; ``.npy``, ``.npz``, ``.pfm``, ``.exr`` or ``.png``.
+        Destination; ``.npy``, ``.npz``, ``.pfm``, ``.exr``, ``.png``, ``.tif`` or
+        ``.tiff``.
     array : array_like of shape (H, W) or (H, W, 3)
         Row 0 is the top row.
     **opts
@@ -133,6 +139,10 @@ def write_image(path, array, **opts) -> None:
             metadata = opts.pop("metadata", None)
             no_opts(path, opts)
             write_png_image(path, a, metadata)
+    elif e in (".tif", ".tiff"):
+        from .tiff import write_tiff
+        no_opts(path, opts)
+        write_tiff(path, array)
     else:
         raise unsupported(path)
 
