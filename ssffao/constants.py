@@ -57,8 +57,9 @@ name                               value              unit                 float
 ``FOCAL_RANGE``                    ``(1e-6, 1e12)``   px                   not measured
 ``ASPECT_LIMIT``                   ``1e3``            ratio                not measured
 ``ORTHO_PIXEL_RANGE``              ``1e12``           ratio                not measured
-``DEPTH_EXPONENT_LIMIT``           ``450``            binary exponent      float32: about 60 (squares of
-                                                                           products within its 2^+-126)
+``DEPTH_RATIO_LIMIT``              ``1e13``           ratio                float32: not measured (its eps,
+                                                                           6e-8, puts the collapse near
+                                                                           1e7 instead of 1e15)
 ``UP_PARALLEL``                    ``1e-9``           1 (unit vectors)     not measured
 **user falloff tables**
 ---------------------------------------------------------------------------------------------------------------
@@ -121,7 +122,7 @@ __all__ = [
     "EDGE_EPS",
     "NARROW_INTERVAL", "NARROW_SIN", "K2_NEGLIGIBLE", "LEVEL_RUN_TIE", "SPLIT_WINDOW_TIE", "TIE_RTOL", "BENT_NORMAL_MIN",
     "FOCAL_RANGE", "ASPECT_LIMIT", "ORTHO_PIXEL_RANGE", "UP_PARALLEL",
-    "DEPTH_EXPONENT_LIMIT",
+    "DEPTH_RATIO_LIMIT",
     "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
@@ -210,10 +211,15 @@ ASPECT_LIMIT = 1e3
 #: median depth (beyond it the scene is flat, or a needle, to float64).
 ORTHO_PIXEL_RANGE = 1e12
 
-#: The nearest and farthest finite depths must lie within ``2^DEPTH_EXPONENT_LIMIT`` of the
-#: median (after the scale to a median of about 1): a depth times a ray coordinate (up
-#: to ``1 / FOCAL_RANGE[0]``), squared, then stays inside float64 (``2^+-1022``).
-DEPTH_EXPONENT_LIMIT = 450
+#: The farthest finite depth of a buffer may be at most this many times its nearest. Past
+#: about 1e15 (float64's ``1 / eps``) a near occluder seen from a far receiver is lost:
+#: its offset from the receiver's view ray is below the rounding of the receiver's depth,
+#: so on which side of the ray it lies, and how far the horizon rises, is decided by
+#: rounding, and two correct implementations differ by up to 1 in A
+#: (docs/stability.md, "Depth range"). 1e13 keeps a factor of 100 from there (they
+#: agreed to 1.2e-9 at 1e15); it also keeps every depth within 1e+-13 of the median after
+#: the scale to a median of about 1, so squares and cross products stay far inside float64.
+DEPTH_RATIO_LIMIT = 1e13
 
 #: ``look_at``: an up vector whose cross product with the (unit) viewing direction is
 #: shorter than this is parallel to it, and gives no camera frame.

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import validation as V
-from .constants import (BENT_NORMAL_MIN, DEPTH_EXPONENT_LIMIT, ORTHO_PIXEL_RANGE,  # noqa: F401
+from .constants import (BENT_NORMAL_MIN, DEPTH_RATIO_LIMIT, ORTHO_PIXEL_RANGE,  # noqa: F401
                         TIE_RTOL)
 from .camera import Camera, OrthographicCamera, PerspectiveCamera, camera_from_dict
 
@@ -317,9 +317,9 @@ def unit_scale(gbuffer: GBuffer, settings):
     falloff function keeps its values at every distance: it is called with the distance
     scaled back (exactly), and its table is the same. An orthographic pixel more than
     :data:`ORTHO_PIXEL_RANGE` times larger or smaller than the median depth is refused,
-    and so is a buffer whose depths span more than float64 can hold at one scale: its
-    nearest or farthest depth more than ``2^DEPTH_EXPONENT_LIMIT`` from the median, where
-    their squares and their products with ray coordinates would leave float64."""
+    and so is a buffer whose farthest finite depth is more than
+    :data:`~ssffao.constants.DEPTH_RATIO_LIMIT` times its nearest, where float64 no
+    longer decides whether a near occluder raises a far receiver's horizon."""
     k = scale_exponent(gbuffer.depth)
     cam = gbuffer.camera
     finite = np.isfinite(gbuffer.depth)
@@ -333,14 +333,14 @@ def unit_scale(gbuffer: GBuffer, settings):
                              f"{ORTHO_PIXEL_RANGE:g} times larger or smaller is supported")
     d = gbuffer.depth[finite]
     lo, hi = float(d.min()), float(d.max())
-    # binary exponents at the scale 2^-k, whatever k is (also 0): squares and products of
-    # a depth with a ray coordinate must stay inside float64 (DEPTH_EXPONENT_LIMIT)
-    if not (math.frexp(lo)[1] - k > -DEPTH_EXPONENT_LIMIT
-            and math.frexp(hi)[1] - k <= DEPTH_EXPONENT_LIMIT):
-        raise ValueError(f"the depth spans {lo:g} .. {hi:g} (median {np.median(d):g}): "
-                         "more decades than float64 holds at one scale (the nearest and "
-                         f"farthest depths must lie within 2^+-{DEPTH_EXPONENT_LIMIT} of "
-                         "the median)")
+    if not hi <= lo * DEPTH_RATIO_LIMIT:       # lo > 0: GBuffer refuses depth <= 0
+        decades = math.log10(hi) - math.log10(lo)
+        raise ValueError(f"the depth spans {lo:g} .. {hi:g} ({decades:.1f} decades): more "
+                         f"decades than float64 resolves in one buffer (a ratio of at most "
+                         f"{DEPTH_RATIO_LIMIT:g}; beyond about 1e15 a near occluder's offset "
+                         "from a far receiver's view ray is lost in the rounding of the "
+                         "receiver's depth). Mark the farthest pixels as sky (background=, "
+                         "--background) or drop the nearest")
     if k == 0 or settings.radius is None:
         return gbuffer, settings
     f = settings.falloff_fn

@@ -212,7 +212,7 @@ def test_given_normals_any_length_but_finite():
 def test_a_depth_range_beyond_float64_is_refused_whatever_the_median():
     """Depths 1e-300 .. 1e300 in one buffer: refused whether or not the median is near 1
     (a median near 1 once skipped the check, and both paths returned NaN everywhere);
-    1e-120 .. 1e120 computes, finite."""
+    1e-6 .. 1e6 (the ratio limit) computes, finite."""
     from ssffao.fast.combine import ambient_obscurance
     from ssffao.gbuffer import unit_scale
     from ssffao.settings import Settings
@@ -222,6 +222,6 @@ def test_a_depth_range_beyond_float64_is_refused_whatever_the_median():
     d[3, 5], d[9, 17] = 1e-300, 1e300
     with pytest.raises(ValueError, match="more decades than float64"):
         unit_scale(GBuffer(d, cam), Settings(radius=1.0))
-    d[3, 5], d[9, 17] = 1e-120, 1e120
+    d[3, 5], d[9, 17] = 1e-6, 1e6
     a = ambient_obscurance(GBuffer(d, cam), Settings(directions=8, radius=1.0)).obscurance
     assert np.all(np.isfinite(a)) and a.min() >= 0 and a.max() <= 1

@@ -300,6 +300,13 @@ def cell_depth_range(prof):
                 small_settings(radius=1.0))
     out.append(Case("1e-300 .. 1e300 (refused)", beyond,
                     error=(ValueError, r"depth spans .* more decades than float64")))
+
+    def sixteen():
+        rng = np.random.default_rng(38)
+        return (GBuffer(10.0 ** rng.uniform(-8, 8, (h, w)), perspective(h, w)),
+                small_settings(radius=1.0))
+    out.append(Case("1e-8 .. 1e8 (refused: fast and reference once differed by 0.3)",
+                    sixteen, error=(ValueError, r"depth spans .* \(1[56]\.\d decades\)")))
     big = _pick(prof, (45, 80), (270, 480))
 
     def build_big():

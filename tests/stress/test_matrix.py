@@ -131,31 +131,27 @@ def test_depth_beyond_one_float64_scale_is_refused():
             combine.ambient_obscurance(g, M.small_settings())
 
 
-def _sixty_decades():
-    rng = np.random.default_rng(30)
-    return GBuffer(10.0 ** rng.uniform(-30, 30, (10, 14)), M.perspective(10, 14))
-
-
-def test_sixty_decades_in_one_buffer_give_finite_obscurance():
-    """Both paths return finite values in [0, 1]. The closed-form raise integral once
-    returned nan here at 14 pixels in both: a piece ending along its occluder's line
-    (``sin psi_b`` near 0) rounded ``1 + y`` of ``log((S_b + k^2) / (S_a + k^2))`` to
-    0 or below."""
-    g = _sixty_decades()
-    for combine in (M.fcombine, M.rcombine):
-        r = combine.ambient_obscurance(g, M.small_settings())
-        M._check_range(r.obscurance, combine.__name__)
-        M._check_range(r.far, combine.__name__)
-
-
-@pytest.mark.xfail(strict=True, reason="known: depths over 60 decades in one buffer (1e-30 .. "
-                   "1e30): fast and reference disagree by up to 1 in the near field, where a "
-                   "sample 1e13 away lies 1e-18 rad from V and the raise's pieces lose every "
-                   "digit; docs/stability.md")
-def test_sixty_decades_in_one_buffer():
-    g = _sixty_decades()
-    m = M.Measured("sixty decades")
-    M.run_case(M.Case("1e-30 .. 1e30", lambda: (g, M.small_settings())), {}, m)
+def test_depth_ratios_beyond_float64_are_refused_by_name():
+    """Depths whose farthest is more than DEPTH_RATIO_LIMIT (1e13) times their nearest are
+    refused in both paths. Beyond about 1e15 a near occluder's offset from a far
+    receiver's view ray is below the rounding of that receiver's depth, and fast and
+    reference differed by up to 1 (1e-8 .. 1e8, seed 32: 0.30 at one receiver whose
+    neighbour is 1e15.7 times nearer; 1e-30 .. 1e30: up to 1 at 73 of 140 pixels). Up to
+    the limit they agree (the depth-range cell: 1e-6 .. 1e6 to 1e-10)."""
+    rng = np.random.default_rng(32)
+    for k in (8, 30):
+        g = GBuffer(10.0 ** rng.uniform(-k, k, (10, 14)), M.perspective(10, 14))
+        for combine in (M.fcombine, M.rcombine):
+            with pytest.raises(ValueError, match=r"depth spans .* decades\).*sky"):
+                combine.ambient_obscurance(g, M.small_settings())
+    d = np.full((10, 14), 3.0)
+    d[4, 5], d[6, 9] = 1e-6, 1e7                   # a ratio of exactly 1e13: computed
+    g = GBuffer(d, M.perspective(10, 14))
+    m = M.Measured("the ratio limit")
+    M.run_case(M.Case("1e-6 .. 1e7", lambda: (g, M.small_settings())), {}, m)
+    d[6, 9] = 1.001e7
+    with pytest.raises(ValueError, match="a ratio of at most 1e\\+13"):
+        M.fcombine.ambient_obscurance(GBuffer(d, M.perspective(10, 14)), M.small_settings())
 
 
 # A bin's sample on its own near-edge view ray, put a hair to either side by rounding,
