@@ -80,7 +80,7 @@ def gbuffer_key(gbuffer: GBuffer) -> str:
 
 
 def _falloff_key(f: Falloff) -> str:
-    return f"{f.name}-{f.radius:.9g}-" + hashlib.sha1(f.table.tobytes()).hexdigest()[:8]
+    return f"{f.name}-{f.radius:.9g}-" + f.table_digest()[:8]
 
 
 def cached_reference(gbuffer: GBuffer, falloff: Falloff, *, rays: int = 1024, seed: int = 0,

@@ -26,6 +26,7 @@ largest difference between the table and the function found at the table's midpo
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numba
@@ -152,6 +153,12 @@ class Falloff:
             return Falloff(self.name, radius)
         support = None if math.isinf(self.support) else self.support
         return Falloff(self.name, radius, func=self._func, support=support)
+
+    def table_digest(self) -> str:
+        """The SHA-1 (hex) of the table the kernels read: what identifies a user function's
+        values (a named falloff's table is empty). Settings digests, the reference
+        cache's keys and the bake's resume keys all take it from here."""
+        return hashlib.sha1(np.ascontiguousarray(self.table).tobytes()).hexdigest()
 
     @classmethod
     def from_function(cls, func, radius: float, *, support: float | None = None,

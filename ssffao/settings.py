@@ -207,5 +207,5 @@ class Settings:
         d = self.to_dict()
         d["method"], d["impl"] = method, impl
         if not isinstance(self.falloff, str) and self.falloff_fn._func is not None:
-            d["falloff_table"] = hashlib.sha1(self.falloff_fn.table.tobytes()).hexdigest()
+            d["falloff_table"] = self.falloff_fn.table_digest()
         return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]

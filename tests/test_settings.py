@@ -62,3 +62,25 @@ def test_a_falloff_object_carries_its_radius_into_digest_and_replace():
     user = Settings(falloff=Falloff.from_function(lambda d: 1.0 / (1.0 + d * d), 1.0))
     assert user.replace(radius=3.0).falloff_fn.radius == 3.0
     assert user.digest() != user.replace(radius=3.0).digest()
+
+
+def test_a_user_falloff_is_keyed_by_its_table_everywhere_and_stably():
+    """The settings digest, the reference cache's key and the bake's resume key all take
+    a user falloff's table hash from ``Falloff.table_digest``; its values are pinned, so a
+    bake resumed by a later version keeps its outputs (the three keys were once computed
+    three ways). Another function gives another key in each."""
+    from ssffao import evaluation
+    from ssffao.bake import methods
+    from ssffao.falloff import Falloff
+    f = Falloff.from_function(lambda d: 1 / (1 + d * d), 2.0, name="mine")
+    s = Settings(falloff=f, radius=2.0)
+    assert f.table_digest() == "05de758cb48fecc86069ba6b5f5d6e802dd22275"
+    assert s.digest() == "7330b1eda0703216"
+    assert evaluation._falloff_key(f) == "mine-2-05de758c"
+    assert methods._falloff_key(s)["table"] == f.table_digest()
+    g = Falloff.from_function(lambda d: 1 / (1 + d), 2.0, name="mine")
+    t = Settings(falloff=g, radius=2.0)
+    assert g.table_digest() != f.table_digest() and t.digest() != s.digest()
+    assert evaluation._falloff_key(g) != evaluation._falloff_key(f)
+    assert methods._falloff_key(t) != methods._falloff_key(s)
+    assert Falloff("rational", 2.0).table_digest() == Falloff("linear", 1.0).table_digest()

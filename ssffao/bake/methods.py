@@ -12,7 +12,6 @@ stream, so the number of tracing processes does not change a bit of it.
 
 from __future__ import annotations
 
-import hashlib
 import multiprocessing
 import os
 import time
@@ -67,7 +66,7 @@ def _falloff_key(settings: Settings) -> dict:
     f = settings.falloff_fn
     key = {"name": f.name, "code": f.code, "radius": f.radius, "support": repr(f.support)}
     if f.table.size > 1:
-        key["table"] = hashlib.sha1(np.ascontiguousarray(f.table).tobytes()).hexdigest()
+        key["table"] = f.table_digest()
     return key
 
 
