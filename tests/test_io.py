@@ -308,6 +308,24 @@ def test_depth_png_round_trip_within_quantisation(tmp_path, encoding):
     np.testing.assert_array_equal(sio.read_image(p), e)
 
 
+def test_read_image_decodes_an_ssffao_png_once(tmp_path, monkeypatch):
+    """``read_image`` of a depth or AO PNG reads and decodes the file once (it once
+    decoded it a second time to apply the encoding), with the readers' own results."""
+    import ssffao.io.png as png
+    rng = np.random.default_rng(3)
+    d = 1 + rng.random((6, 8))
+    sio.write_depth_png(tmp_path / "d.png", d)
+    sio.write_ao_png(tmp_path / "a.png", rng.random((6, 8)))
+    calls = []
+    real = png.read_png
+    monkeypatch.setattr(png, "read_png", lambda *a, **k: calls.append(a) or real(*a, **k))
+    for name, reader in (("d.png", png.read_depth_png), ("a.png", png.read_ao_png)):
+        calls.clear()
+        got = sio.read_image(tmp_path / name)
+        assert len(calls) == 1
+        np.testing.assert_array_equal(got, reader(tmp_path / name))
+
+
 def test_depth_png_inverse_is_finer_near_the_camera(tmp_path):
     d = np.array([[1.0, 1.0001, 50.0, 100.0]])
     errs = {}

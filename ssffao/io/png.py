@@ -301,8 +301,12 @@ def read_depth_png(path, *, encoding: str | None = None, near: float | None = No
     ndarray of float64, shape (H, W)
         Linear depth, ``+inf`` where the code is 0 (sky).
     """
+    return _decode_depth(path, *read_png(path, what="depth PNG"), encoding, near, far)
+
+
+def _decode_depth(path, codes, text, bits, colour, encoding=None, near=None, far=None):
+    """:func:`read_depth_png` of a PNG already decoded by :func:`read_png`."""
     spath = os.fspath(path)
-    codes, text, bits, colour = read_png(path, what="depth PNG")
     codes = _grey(path, codes, bits, colour, "depth PNG")
     if text.get("ssffao:kind", "depth") != "depth" and encoding is None:
         raise ValueError(f"cannot read depth PNG {spath}: it holds "
@@ -387,7 +391,11 @@ def read_ao_png(path) -> np.ndarray:
     -------
     ndarray of float32, shape (H, W), values in [0, 1]
     """
-    codes, text, bits, colour = read_png(path, what="AO PNG")
+    return _decode_ao(path, *read_png(path, what="AO PNG"))
+
+
+def _decode_ao(path, codes, text, bits, colour):
+    """:func:`read_ao_png` of a PNG already decoded by :func:`read_png`."""
     codes = _grey(path, codes, bits, colour, "AO PNG")
     if text.get("ssffao:kind", "ao") != "ao":
         raise ValueError(f"cannot read AO PNG {os.fspath(path)}: it holds "
@@ -397,13 +405,13 @@ def read_ao_png(path) -> np.ndarray:
 
 def read_png_any(path) -> np.ndarray:
     """:func:`read_image` for ``.png``: ssffao depth and AO PNGs decoded, any other
-    8/16-bit grey or 8-bit RGB PNG as its raw codes."""
+    8/16-bit grey or 8-bit RGB PNG as its raw codes (the file is read and decoded once)."""
     codes, text, bits, colour = read_png(path)
     kind = text.get("ssffao:kind")
     if kind == "depth":
-        return read_depth_png(path)
+        return _decode_depth(path, codes, text, bits, colour)
     if kind == "ao":
-        return read_ao_png(path)
+        return _decode_ao(path, codes, text, bits, colour)
     if (colour == "grey" and bits in (8, 16)) or (colour == "RGB" and bits == 8):
         return codes
     raise ValueError(f"cannot read {os.fspath(path)}: unsupported PNG layout ({colour}, "
