@@ -235,6 +235,33 @@ def test_discovery(tmp_path, gbuffers):
     write_pfm(tmp_path / "lonely.pfm", gbuffers[0].depth)
     with pytest.raises(ValueError, match="needs a camera JSON"):
         bk.discover_frames([tmp_path / "lonely.pfm"])
+    # a folder of G-buffers with AO outputs beside them: the .npy files are not frames
+    # (each skipped with a warning); named explicitly, one still gets its error
+    mixed = write_gbuffers(tmp_path / "mixed", gbuffers, 2)
+    np.save(mixed / "f_000.npy", np.ones((4, 4), np.float32))     # f_000's AO
+    np.save(mixed / "ao.npy", np.ones((4, 4), np.float32))
+    with pytest.warns(UserWarning) as caught:
+        frames = bk.discover_frames([mixed])
+    assert [f.name for f in frames] == ["f_000", "f_001"]
+    said = " ".join(str(w.message) for w in caught)
+    assert "f_000.npy" in said and "G-buffer f_000.npz" in said
+    assert "ao.npy" in said and "camera JSON" in said
+    with pytest.warns(UserWarning):
+        assert [f.name for f in bk.discover_frames([str(mixed / "*")])] == ["f_000", "f_001"]
+    with pytest.raises(ValueError, match="needs a camera JSON"), pytest.warns(UserWarning):
+        bk.discover_frames([mixed, mixed / "ao.npy"])
+    r = run_cli(mixed, "--out", tmp_path / "mixed_out", "--radius", 3.0, "--directions", 8,
+                "--no-progress")
+    assert r.exit_code == 0, r.output
+    assert "note: skipped" in r.stderr and "ao.npy" in r.stderr
+    assert sorted(p.name for p in (tmp_path / "mixed_out").glob("*.npy")) == [
+        "f_000.npy", "f_001.npy"]
+    # a folder of depth images alone, without any camera: the error, not a warning
+    lone = tmp_path / "lone"
+    lone.mkdir()
+    np.save(lone / "d.npy", gbuffers[0].depth)
+    with pytest.raises(ValueError, match="needs a camera JSON"):
+        bk.discover_frames([lone])
     import trimesh
     trimesh.creation.box().export(tmp_path / "box.stl")
     with pytest.raises(ValueError, match="needs a camera path"):

@@ -33,7 +33,10 @@ order with one name per frame (the file stem):
 * folders (their G-buffers and depth images, not recursive, hidden files skipped) and
   glob patterns, each expanded in sorted (lexicographic) order; the inputs keep the
   order in which they are given; files inside the output folder are never picked up by
-  a folder or a glob;
+  a folder or a glob, and neither, with a warning, is a depth-image file they find that
+  cannot be a frame: one with the stem of a G-buffer beside it (``f.npy`` beside
+  ``f.npz``, an AO written next to its input) or, where the batch has other frames, one
+  without a camera JSON (an ``ao.npy`` in a folder of G-buffers);
 * a mesh: one or several mesh files (concatenated, as ``ssffao render`` does), or a
   built-in scene ``scene:NAME`` (procedural: courtyard, terrain, boxes, canyon, colonnade) or
   ``shared:NAME`` (a real scene of the shared folder), seen along a camera path

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import glob
 import os
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -291,7 +292,7 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
             return  # folders and globs hold frames, not mesh parts
         if not explicit and _inside(p, out):
             return
-        images.append((kind, Path(os.path.abspath(p))))
+        images.append((kind, Path(os.path.abspath(p)), explicit))
 
     def add_folder(d: Path):
         for p in sorted(d.iterdir()):
@@ -325,8 +326,9 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
         else:
             raise FileNotFoundError(f"input not found: {s}")
 
+    images = _drop_strays(images, camera_json, bool(meshes or scenes))
     depth = _depth_options(depth_options)
-    n_depth = sum(kind == "depth" for kind, _ in images)
+    n_depth = sum(kind == "depth" for kind, _, _ in images)
     template = depth.pop("normals", None)
     if template is not None and "{stem}" not in template and n_depth > 1:
         raise ValueError(f"normals {template!r} names one file for {n_depth} depth images: "
@@ -337,12 +339,10 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
         raise ValueError(f"{', '.join(given)} apply to depth images, and the inputs hold "
                          "none")
     frames: list[Frame] = []
-    for kind, p in images:
+    for kind, p, _ in images:
         cam = None
         if kind == "depth":
-            cam = camera_json
-            if cam is None and (p.parent / "camera.json").is_file():
-                cam = str(p.parent / "camera.json")
+            cam = _camera_for(p, camera_json)
             if cam is None:
                 raise ValueError(f"depth image {p} needs a camera JSON: pass camera= "
                                  "(--camera CAM.json) or put a camera.json beside it")
@@ -374,6 +374,42 @@ def discover_frames(inputs, *, camera=None, orbit: dict | None = None, size=(320
                              f"{f.source} (frame names are file stems and must be unique)")
         seen[f.name] = f.source
     return frames
+
+
+def _camera_for(p: Path, camera_json):
+    if camera_json is not None:
+        return camera_json
+    return str(p.parent / "camera.json") if (p.parent / "camera.json").is_file() else None
+
+
+def _drop_strays(images, camera_json, other_frames: bool):
+    """``images`` without the depth-image candidates that a folder or a glob found but
+    that are not frames, each with a warning (``bake`` prints it as a note): a file whose
+    stem is a G-buffer's of the same folder (``f.npy`` beside ``f.npz``: an AO written
+    beside its input), and, where the batch has other frames, one without a camera JSON
+    (an ``ao.npy`` in a folder of G-buffers). A file named explicitly is always kept, so
+    it gets its error."""
+    gbuffers = {(p.parent, p.stem) for kind, p, _ in images if kind == "gbuffer"}
+    candidates = [(kind, p, explicit) for kind, p, explicit in images
+                  if not (kind == "depth" and not explicit and (p.parent, p.stem) in gbuffers)]
+    dropped = [p for kind, p, explicit in images
+               if kind == "depth" and not explicit and (p.parent, p.stem) in gbuffers]
+    for p in dropped:
+        warnings.warn(f"skipped {p}: it has the name of the G-buffer {p.stem}.npz beside it "
+                      "(an output, not a depth image); name it to bake it", stacklevel=3)
+
+    def framed(kind, p, explicit):
+        return kind != "depth" or explicit or _camera_for(p, camera_json) is not None
+    kept = [c for c in candidates if framed(*c)]
+    if kept or other_frames:
+        for kind, p, explicit in candidates:
+            if not framed(kind, p, explicit):
+                warnings.warn(f"skipped {p}: a {p.suffix} without a camera JSON beside "
+                              "G-buffers or other frames is not taken for a depth image "
+                              "(pass --camera CAM.json, or put a camera.json beside it)",
+                              stacklevel=3)
+        return kept
+    return candidates
 
 
 def _depth_options(options) -> dict:
