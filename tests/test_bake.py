@@ -328,6 +328,27 @@ def test_cli_depth_images_exr_and_resume(tmp_path, gbuffers):
     assert r.exit_code == 1 and "input not found" in r.output
 
 
+def test_bake_reads_a_camera_json_with_a_byte_order_mark(tmp_path, gbuffers):
+    """A camera JSON saved by a Windows editor starts with a UTF-8 BOM: read_camera_json
+    accepts it, and so does bake, given as --camera and as a camera.json beside the
+    images (bake once refused what read_camera_json accepted)."""
+    depth = tmp_path / "depth"
+    depth.mkdir()
+    g = gbuffers[0]
+    write_camera_json(depth / "camera.json", g.camera, gx=g.gx, gy=g.gy,
+                      size=(g.shape[1], g.shape[0]))
+    text = (depth / "camera.json").read_text()
+    (depth / "camera.json").write_bytes(b"\xef\xbb\xbf" + text.encode())
+    (tmp_path / "cam.json").write_bytes(b"\xef\xbb\xbf" + text.encode())
+    np.save(depth / "frame_0.npy", g.depth)
+    for extra in ((), ("--camera", tmp_path / "cam.json")):
+        out = tmp_path / f"out{len(extra)}"
+        r = run_cli(depth, *extra, "--out", out, "--directions", 8, "--radius", 3.0,
+                    "--no-progress")
+        assert r.exit_code == 0, r.output
+        assert (out / "frame_0.npy").is_file()
+
+
 def test_cli_quiet_json_and_threads(tmp_path, gbuffers):
     """--quiet prints only errors (a failed frame's line; exit status 1); --json prints one
     JSON object on stdout with the counts and the failures, notes going to stderr; the

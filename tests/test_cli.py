@@ -479,3 +479,22 @@ def test_reference_of_a_depth_image(frame, tmp_path):
     assert r.exit_code == 0, r.output
     assert json.loads(r.stdout)["rays_per_pixel"] == 4
     assert np.load(tmp_path / "r.npy").shape == frame["g"].inner_shape
+
+
+def test_png_into_an_unwritable_folder_is_refused_before_computing(frame, tmp_path,
+                                                                     monkeypatch):
+    """``ao --png`` into a folder that cannot be written: one line naming it, exit 1, and
+    nothing written (not the .npy either: every output is checked before the AO runs).
+    The suite runs as root, where every folder is writable, so the folder's check is
+    told so."""
+    import os
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if os.fspath(p) ==
+                        os.fspath(ro) else real(p, mode, **kw))
+    r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--png", ro / "a.png",
+               "--directions", "8")
+    assert r.exit_code == 1
+    assert "not writable" in r.stderr and str(ro) in r.stderr and "Traceback" not in r.output
+    assert not (tmp_path / "a.npy").exists() and list(ro.iterdir()) == []
