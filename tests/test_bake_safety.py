@@ -244,3 +244,19 @@ def test_no_frame_replaces_another_frames_input(tmp_path):
         bake([tmp_path / "other" / "camera.pfm", tmp_path / "renders" / "b.pfm"],
              tmp_path / "renders")
     assert (tmp_path / "renders" / "camera.json").read_bytes() == before
+
+
+def test_a_manifest_with_damaged_bytes_keeps_its_good_rows(tmp_path):
+    """A manifest line that is not UTF-8 (a disk error, a bad copy) or JSON nested too deep
+    is left out like a torn line: the other rows are kept (it once raised a
+    UnicodeDecodeError that named no file, and the whole resume failed); a folder in its
+    place is an error naming it."""
+    from ssffao.bake.manifest import read_manifest
+    p = tmp_path / "manifest.jsonl"
+    good = [{"frame": "a", "status": "done"}, {"frame": "b", "status": "done"}]
+    p.write_bytes(json.dumps(good[0]).encode() + b"\n\x80\xff{\"frame\"\n"
+                  + b"[" * 100000 + b"\n" + json.dumps(good[1]).encode() + b"\n")
+    assert read_manifest(p) == good
+    (tmp_path / "folder.jsonl").mkdir()
+    with pytest.raises(ValueError, match="folder.jsonl"):
+        read_manifest(tmp_path / "folder.jsonl")

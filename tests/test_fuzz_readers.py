@@ -28,6 +28,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import ssffao.io as sio
+from ssffao.bake.manifest import read_manifest
+from ssffao.bake.paths import read_camera_path
 from ssffao.camera import PerspectiveCamera
 from ssffao.gbuffer import GBuffer, load_gbuffer, save_gbuffer
 
@@ -61,6 +63,23 @@ def valid_bytes(kind: str) -> bytes:
                  "guard": [1, 1], "eye": [1, 2, 3], "target": [0, 0, 0], "_note": "x"}
         with open(p, "w") as f:
             json.dump(p_obj, f)
+    elif kind == "camera_path.json":
+        p += ".json"
+        cams = [{"eye": [i, 1.5, 3], "target": [0, 1, 0], "vfov_deg": 50 + i} for i in range(3)]
+        with open(p, "w") as f:
+            json.dump(cams, f)
+    elif kind == "orbit.json":
+        p += ".json"
+        with open(p, "w") as f:
+            json.dump({"orbit": {"frames": 4, "target": [0, 1, 0], "radius": 3,
+                                 "height": 1.5}}, f)
+    elif kind == "manifest.jsonl":
+        p += ".jsonl"
+        with open(p, "w") as f:
+            for i in range(3):
+                f.write(json.dumps({"frame": f"f_{i:03d}", "status": "done", "outputs":
+                                    {"ao": f"f_{i:03d}.npy"}, "sha256": {"ao": "0" * 64}})
+                        + "\n")
     elif kind == "multilayer.exr":
         import OpenEXR
         p += ".exr"
@@ -171,7 +190,7 @@ def raw_bytes(kind):
                damaged(kind)]
     if kind.endswith((".png", ".npz")):
         options.append(damaged_inside(kind))
-    if kind.endswith(".json"):
+    if kind == "camera.json":
         options.append(camera_objects())
     return st.one_of(options)
 
@@ -205,6 +224,15 @@ def _camera_ok(c):
     assert c["gx"] >= 0 and c["gy"] >= 0
 
 
+def _camera_path_ok(cams):
+    assert isinstance(cams, list) and cams
+    assert all(len(c["eye"]) == 3 and len(c["target"]) == 3 for c in cams)
+
+
+def _manifest_ok(rows):
+    assert isinstance(rows, list) and all(isinstance(r, dict) for r in rows)
+
+
 def _normals_ok(n):
     assert n.ndim == 3 and n.shape[2] == 3
 
@@ -227,6 +255,9 @@ READERS = [
      lambda p: sio.gbuffer_from_depth_image(p, camera=_CAMERA),
      ["depth.npy", "depth.npz", "depth.pfm", "multilayer.exr", "depth.png", "depth.tif"],
      _gbuffer_ok),
+    ("read_camera_path", read_camera_path, ["camera_path.json", "orbit.json"],
+     _camera_path_ok),
+    ("read_manifest", read_manifest, ["manifest.jsonl"], _manifest_ok),
     ("read_normals", sio.read_normals, ["multilayer.exr", "rgba.png", "rgb.pfm", "rgb.tif"],
      _normals_ok),
 ]

@@ -128,17 +128,24 @@ def _failed_row(frame, key, method, impl, run, exc, t0=None):
 
 def read_manifest(path) -> list[dict]:
     """The rows of a manifest (JSON lines); unreadable lines (a torn last line after a
-    crash) are left out. A missing file gives ``[]``."""
+    crash, bytes that are not UTF-8, JSON too deep to parse) are left out, so a damaged
+    manifest costs only the frames of its damaged lines (they are baked again on
+    resume). A missing file gives ``[]``; a folder or an unreadable file, a ValueError
+    naming it."""
     rows = []
     try:
-        with open(path, encoding="utf-8") as f:
-            for line in f:
-                with contextlib.suppress(json.JSONDecodeError):
-                    obj = json.loads(line)
-                    if isinstance(obj, dict):
-                        rows.append(obj)
+        with open(path, "rb") as f:
+            data = f.read()
     except FileNotFoundError:
-        pass
+        return rows
+    except OSError as exc:
+        raise ValueError(f"cannot read manifest {os.fspath(path)}: "
+                         f"{exc.strerror or exc}") from None
+    for line in data.split(b"\n"):
+        with contextlib.suppress(UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+            obj = json.loads(line.decode("utf-8"))
+            if isinstance(obj, dict):
+                rows.append(obj)
     return rows
 
 
