@@ -160,3 +160,29 @@ def test_bake_finds_tiff_frames(tmp_path):
                                   "--radius", "2", "-q"])
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in (tmp_path / "out").glob("*.npy")) == ["f0.npy", "f1.npy"]
+
+
+def test_a_header_declaring_more_than_deflate_can_give_is_refused(tmp_path):
+    """A 300-byte TIFF whose header declares 12000 x 12000 pixels is refused before
+    anything is allocated (tifffile would allocate and fill 576 MB, then fail); an
+    all-zero 4K image, which deflate shrinks about 900 times, still reads."""
+    import io
+    import struct
+    import tracemalloc
+    buf = io.BytesIO()
+    tifffile.imwrite(buf, np.ones((4, 5), np.float32), compression="zlib")
+    data = bytearray(buf.getvalue())
+    with tifffile.TiffFile(io.BytesIO(bytes(data))) as t:
+        at = {tag.code: tag.valueoffset for tag in t.pages[0].tags.values()}
+    struct.pack_into("<I", data, at[256], 12000)          # ImageWidth
+    struct.pack_into("<I", data, at[257], 12000)          # ImageLength
+    (tmp_path / "bomb.tif").write_bytes(bytes(data))
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match=r"bomb\.tif: damaged .*576,000,000 bytes"):
+            sio.read_image(tmp_path / "bomb.tif")
+        assert tracemalloc.get_traced_memory()[1] < 50e6
+    finally:
+        tracemalloc.stop()
+    sio.write_image(tmp_path / "zeros.tif", np.zeros((2160, 3840), np.float32))
+    assert sio.read_image(tmp_path / "zeros.tif").shape == (2160, 3840)

@@ -33,6 +33,10 @@ __all__ = ["read_tiff", "write_tiff"]
 # more values than this in one image is a damaged or hostile header, not a depth buffer
 # (3840 x 2160 x 4 is 33 M); refused before anything is decoded
 _MAX_VALUES = 1 << 28
+# deflate expands a stream at most about 1032 times (PackBits 64 times): a header that
+# declares more pixel bytes than this many times the bytes it stores is damaged, and
+# decoding it would allocate (and fill) the declared image for nothing
+_MAX_EXPANSION = 1100
 
 
 def read_tiff(path) -> np.ndarray:
@@ -68,9 +72,16 @@ def read_tiff(path) -> np.ndarray:
                                  "or normal image must be the file's only one")
             s = series[0]
             shape, axes = tuple(int(n) for n in s.shape), s.axes
-            if int(np.prod(shape, dtype=object)) > _MAX_VALUES:
+            values = int(np.prod(shape, dtype=object))
+            if values > _MAX_VALUES:
                 raise ValueError(f"{where}: its header declares {shape} values, more than "
                                  "an image ssffao reads")
+            stored = sum(int(n) for n in tif.pages[0].databytecounts)
+            need = values * np.dtype(s.dtype).itemsize
+            if stored > len(data) or need > _MAX_EXPANSION * stored:
+                raise ValueError(f"{where}: damaged (its header declares {need:,} bytes of "
+                                 f"pixels in {stored:,} stored bytes, and the file holds "
+                                 f"{len(data):,})")
             orient = tif.pages[0].tags.get("Orientation")
             if orient is not None and int(orient.value) != 1:
                 raise ValueError(f"{where}: Orientation tag {int(orient.value)} (only 1, "
