@@ -790,8 +790,11 @@ def vectors_export(folder, cases, quiet, no_progress, as_json):
 @click.argument("folder", type=click.Path(exists=True, file_okay=False))
 @click.argument("port_dir", type=click.Path(exists=True, file_okay=False))
 @click.option("--case", "cases", multiple=True, help="Only this case (repeat).")
+@click.option("--float32", "float32", is_flag=True,
+              help="A float32 port: compare only ao_far and ao, by their mean difference "
+                   "and worst pixel (docs/ALGORITHM.md, \"Precision\").")
 @output_options
-def vectors_check(folder, port_dir, cases, quiet, no_progress, as_json):
+def vectors_check(folder, port_dir, cases, float32, quiet, no_progress, as_json):
     """Compare a port's outputs PORT_DIR/<case>.npz with the golden vectors in FOLDER
     (as written by `ssffao vectors export`), stage by stage; exit 1 naming the first
     stage, case, array and index that differ (on stderr; with --json, a JSON object with
@@ -802,7 +805,8 @@ def vectors_check(folder, port_dir, cases, quiet, no_progress, as_json):
         raise click.ClickException(f"{folder} has no manifest.json: write the golden "
                                    "vectors with `ssffao vectors export FOLDER`")
     checked = list(cases) or list(golden.load_manifest(folder)["cases"])
-    problems = golden.check_port(port_dir, data_dir=folder, cases=list(cases) or None)
+    problems = golden.check_port(port_dir, data_dir=folder, cases=list(cases) or None,
+                                 float32=float32)
     if problems:
         if o.as_json:
             o.result("", {"ok": False, "cases": checked, "problems": problems})
@@ -812,7 +816,9 @@ def vectors_check(folder, port_dir, cases, quiet, no_progress, as_json):
             for msg in problems:
                 click.echo("  " + msg, err=True)
         sys.exit(1)
-    o.result("OK: every provided array agrees with the golden vectors",
+    o.result("OK: " + ("ao_far and ao agree with the golden vectors within float32's "
+                       "bounds" if float32 else
+                       "every provided array agrees with the golden vectors"),
              {"ok": True, "cases": checked, "problems": []})
 
 

@@ -90,11 +90,18 @@ name                               value              unit                 float
 ``GROUND_OFFSET``                  ``1e-4``           model sizes          none (scene construction)
 **agreement (test kit, golden vectors)**
 ---------------------------------------------------------------------------------------------------------------
-``AO_ATOL``                        ``1e-9``           1 (``A``)            measured for the running sums alone:
-                                                                           ``2e-6`` with Kahan or float64 sums,
-                                                                           ``1e-3`` with plain float32 sums at
-                                                                           2048 lines (docs/stability.md); a
-                                                                           whole float32 port: not measured
+``AO_ATOL``                        ``1e-9``           1 (``A``)            measured (docs/ALGORITHM.md,
+                                                                           "Precision"): a float32 translation
+                                                                           of the scalar reference, mean
+                                                                           ``|dA|`` at most ``2.1e-4``, the
+                                                                           worst pixel ``1.3e-2``: use
+                                                                           ``FLOAT32_AO_MEAN_ABS`` and
+                                                                           ``FLOAT32_AO_WORST``; plain float32
+                                                                           running sums add up to ``1e-3`` at
+                                                                           2048 lines (docs/stability.md)
+``FLOAT32_AO_MEAN_ABS``            ``1e-3``           1 (``A``)            (float32 only) mean of
+                                                                           ``|A_port - A|`` over the pixels
+``FLOAT32_AO_WORST``               ``5e-2``           1 (``A``)            (float32 only) any one pixel
 ``PROXY_AO_ATOL``                  ``1e-6``           1 (``A``)            not measured (a port's maxima may tie
                                                                            differently, as the fast path's)
 ``WEIGHT_ATOL``                    ``1e-12``          rad (``W``)          not measured
@@ -126,7 +133,7 @@ __all__ = [
     "FALLOFF_ONE_TOL", "FALLOFF_RANGE_SLACK", "FALLOFF_RISE_SLACK", "DIVISION_FLOOR",
     "AO_SLACK", "RIGID_ATOL", "CAMERA_MATCH_TOL", "ORIGIN_OFFSET", "INSIDE_PROBE",
     "DEGENERATE_AREA", "WALL_SLACK", "GROUND_OFFSET",
-    "AO_ATOL", "PROXY_AO_ATOL", "WEIGHT_ATOL", "STEP_PROFILE_ERROR",
+    "AO_ATOL", "FLOAT32_AO_MEAN_ABS", "FLOAT32_AO_WORST", "PROXY_AO_ATOL", "WEIGHT_ATOL", "STEP_PROFILE_ERROR",
     "STEP_PROFILE_RATIONAL_ERROR", "GOLDEN_FRAME_ATOL", "GOLDEN_PROXY_TOL", "STAGE_RTOL",
     "PLANE_RTOL",
     "SKIP_PREDICATE_RTOL", "BENT_MOMENT_MIN",
@@ -281,6 +288,17 @@ GROUND_OFFSET = 1e-4
 #: Absolute AO tolerance of an implementation against the NumPy reference (the fast path
 #: agrees to rounding; it is also the default of the invariance checks).
 AO_ATOL = 1e-9
+
+#: A float32 port against the reference, the mean of the per-pixel ``|A_port - A|``. A
+#: float32 translation of the scalar reference measured at most 2.1e-4 over procedural
+#: scenes and the golden cases (docs/ALGORITHM.md, "Precision"): most pixels agree to a
+#: few float32 roundings, a few per cent differ where a decision (a window's half-width, a
+#: bin's level, a raise one rounding from a tie) flips, so a port is held to the mean
+#: and a bound on its worst pixel rather than to a per-pixel tolerance.
+FLOAT32_AO_MEAN_ABS = 1e-3
+#: The largest per-pixel ``|A_port - A|`` of a float32 port (see ``FLOAT32_AO_MEAN_ABS``;
+#: measured at most 1.3e-2, on the golden case ``unit_bins``).
+FLOAT32_AO_WORST = 5e-2
 
 #: Golden vectors: frames and slice weights, absolute (unit vectors, angles in radians).
 GOLDEN_FRAME_ATOL = 1e-12

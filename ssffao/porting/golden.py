@@ -56,8 +56,12 @@ Tolerances (``manifest.json``, per array): receivers, grid, valid flags and coun
 frames and weights ``1e-12``; proxy points, supports, sums and far-field sample points
 ``1e-10`` absolute plus ``1e-10`` relative; integrals and AO ``1e-9``
 (``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``, ``AO_ATOL`` of :mod:`ssffao.constants`).
-They are for a float64 port; a float32 port must measure and state its own
-(docs/ALGORITHM.md; what is known is in the constants' table).
+They are for a float64 port. A float32 port differs at a few per cent of the pixels
+where a decision one rounding from a tie flips, so its intermediate arrays cannot be
+held to any per-entry tolerance; compare its ``ao`` with
+:func:`ssffao.testing.check_close_float32` (the mean difference and the worst pixel,
+bounds measured by a float32 translation of the scalar reference: docs/ALGORITHM.md,
+"Precision").
 
 Comparing a port
 ----------------
@@ -551,12 +555,36 @@ def _compare_one(case, key, got, exp, tol, mask=None, locate=None):
             + (locate(first) if locate is not None else ""))
 
 
-def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None) -> list:
+FLOAT32_ARRAYS = ("ao_far", "ao")
+
+
+def _check_float32(case, arrays, exp) -> list:
+    """``ao_far`` and ``ao`` of a float32 port, each held to
+    :func:`ssffao.testing.check_close_float32` over the receivers."""
+    from ..testing import check_close_float32
+    problems = []
+    for key in FLOAT32_ARRAYS:
+        if key not in arrays:
+            continue
+        got, ref = np.asarray(arrays[key]), exp[key]
+        try:
+            check_close_float32(got, ref, what=f"case {case!r}, stage '6 combination', "
+                                f"array {key!r} (float32)")
+        except AssertionError as exc:
+            problems.append(str(exc))
+    return problems
+
+
+def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None,
+                 float32: bool = False) -> list:
     """Compare a port's ``arrays`` of ``case`` with the golden vectors, in pipeline order.
 
     Returns the list of problems, the first failing stage first (empty: every provided
     array agrees). Arrays not provided are skipped; ``ao`` is required; unknown names are
-    reported. ``expected`` overrides the stored arrays (for tests)."""
+    reported. ``expected`` overrides the stored arrays (for tests). ``float32``: a
+    float32 port, whose intermediate arrays no per-entry tolerance holds (a decision one
+    rounding from a tie flips at a few per cent of its pixels): only ``ao_far`` and
+    ``ao`` are compared, by :func:`ssffao.testing.check_close_float32`."""
     exp = expected if expected is not None else load(case, data_dir)
     problems = []
     unknown = sorted(set(arrays) - set(exp))
@@ -564,6 +592,8 @@ def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None) -> li
         problems.append(f"case {case!r}: unknown arrays {unknown} (known: see manifest.json)")
     if "ao" not in arrays:
         problems.append(f"case {case!r}: array 'ao' is required")
+    if float32:
+        return problems + _check_float32(case, arrays, exp)
     counts_differ = False
     for key in _ordered(exp):
         if key not in arrays or (counts_differ and key in _SAMPLE_KEYS):
@@ -597,9 +627,9 @@ def _sample_location(exp, t: int) -> str:
             f"col {int(exp['rec_cols'][i])}, its far-field sample {rank})")
 
 
-def check_port(port_dir, *, data_dir=None, cases=None) -> list:
+def check_port(port_dir, *, data_dir=None, cases=None, float32: bool = False) -> list:
     """:func:`check_arrays` for every ``PORT_DIR/<case>.npz`` (every case must be
-    there unless ``cases`` names the ones to check)."""
+    there unless ``cases`` names the ones to check; ``float32`` as there)."""
     port_dir = Path(port_dir)
     problems = []
     for case in (cases or load_manifest(data_dir)["cases"]):
@@ -609,7 +639,7 @@ def check_port(port_dir, *, data_dir=None, cases=None) -> list:
             continue
         with np.load(path) as z:
             arrays = {k: z[k] for k in z.files}
-        problems += check_arrays(case, arrays, data_dir=data_dir)
+        problems += check_arrays(case, arrays, data_dir=data_dir, float32=float32)
     return problems
 
 

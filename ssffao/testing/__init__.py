@@ -57,8 +57,9 @@ Tolerances
 dense and sparse methods. The proxy methods (ssffao, mipmap) keep a bin's highest point,
 and where samples tie exactly one rounding can pick another of them: the property suite
 holds the fast path to 1e-6 against the reference there
-(:data:`ssffao.testing.tolerances.PROXY_AO_ATOL`). A port in float32 will need its own,
-looser bound.
+(:data:`ssffao.testing.tolerances.PROXY_AO_ATOL`). A port in float32 is held to
+percentiles instead, with :func:`check_close_float32` (measured bounds:
+docs/ALGORITHM.md, "Precision").
 :data:`PLANE_TOLERANCE` holds the false occlusion measured on planes per method and view
 count (``tests/property/plane_sweep.py`` measures them; ``tests/property/README.md``): the dense
 estimator is exact to rounding; a conservative proxy sits *above* a tilted plane (the
@@ -84,8 +85,9 @@ over the hemisphere for profiles extruded along the rows, either camera, any nor
 
 from __future__ import annotations
 
-from .checks import (check_close, check_monotone_heightfield, check_plane_unoccluded,
-                     check_rejects, check_scale_invariance, check_transpose)
+from .checks import (check_close, check_close_float32, check_monotone_heightfield,
+                     check_plane_unoccluded, check_rejects, check_scale_invariance,
+                     check_transpose)
 from .known_invariants import check_known_invariants
 from .known import (PIT_TOLERANCE, STEP_PROFILE_ERROR, STEP_PROFILE_RATIONAL_ERROR, check_pit,
                     check_step_profile, check_unit_bins, pit_obscurance, pit_profile,
@@ -113,7 +115,7 @@ __all__ = [
     "scaled_settings", "transposed_gbuffer", "with_normals", "unit_falloff_settings",
     "reference_ao", "fast_ao",
     # checks
-    "check_close", "check_plane_unoccluded", "check_scale_invariance",
+    "check_close", "check_close_float32", "check_plane_unoccluded", "check_scale_invariance",
     "check_monotone_heightfield", "check_transpose", "check_proxy_conservative",
     "check_running_sums", "check_sector_average", "check_slice_weights",
     "check_rejects", "check_step_profile", "check_pit", "check_unit_bins",

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import AO_ATOL, DIVISION_FLOOR, PLANE_RTOL
+from ..constants import (AO_ATOL, DIVISION_FLOOR, FLOAT32_AO_MEAN_ABS, FLOAT32_AO_WORST,
+                         PLANE_RTOL)
 from ..gbuffer import GBuffer
 from ..settings import Settings
 from .scenes import (_check_transposable, scaled_gbuffer, scaled_settings, transposed_gbuffer,
@@ -45,6 +46,37 @@ def check_close(actual, expected, *, atol=0.0, rtol=0.0, what="arrays", mask=Non
             f"rtol={rtol:g}; worst at index {tuple(int(i) for i in at)}: {a.flat[k]!r} vs "
             f"expected {b.flat[k]!r} (|diff| = {diff.flat[k]:.3g})")
     return float(diff.max()) if diff.size else 0.0
+
+
+def check_close_float32(actual, expected, *, mean_abs=FLOAT32_AO_MEAN_ABS,
+                        worst=FLOAT32_AO_WORST, what="float32 AO", mask=None):
+    """Assert that a float32 port's AO ``actual`` is as close to the reference's
+    ``expected`` as float32 allows: the mean of ``|actual - expected|`` over the pixels at
+    most ``mean_abs`` and every pixel within ``worst``. Most pixels of a float32 port
+    agree to a few roundings; a few per cent differ by up to about 1e-2 where a decision
+    one rounding from a tie flips (docs/ALGORITHM.md, "Precision", measured the
+    defaults), so no per-pixel tolerance of float64's kind applies. Non-finite values
+    fail; ``mask`` selects the pixels compared. Returns ``(mean_abs, worst)`` measured."""
+    a = np.asarray(actual, np.float64)
+    b = np.asarray(expected, np.float64)
+    if a.shape != b.shape:
+        raise AssertionError(f"{what}: shape {a.shape} != expected {b.shape}")
+    m = np.ones(a.shape, bool) if mask is None else np.asarray(mask, bool)
+    if not m.any():
+        return 0.0, 0.0
+    if not np.all(np.isfinite(a[m])):
+        raise AssertionError(f"{what}: {int((~np.isfinite(a[m])).sum())} non-finite values")
+    d = np.abs(a[m] - b[m])
+    got = (float(d.mean()), float(d.max()))
+    k = int(np.argmax(d))
+    at = tuple(int(i[k]) for i in np.nonzero(m))
+    if got[0] > mean_abs:
+        raise AssertionError(f"{what}: mean |diff| {got[0]:.3g} > {mean_abs:g} over {d.size} "
+                             f"pixels (largest {got[1]:.3g} at {at})")
+    if got[1] > worst:
+        raise AssertionError(f"{what}: largest |diff| {got[1]:.3g} > {worst:g} at {at} "
+                             f"({int((d > worst).sum())} of {d.size} pixels beyond)")
+    return got
 
 
 def _ao(ao_fn, gbuffer, settings, what):
