@@ -3,6 +3,9 @@
     python benchmarks/stability_matrix.py                     # ci profile, prints the table
     python benchmarks/stability_matrix.py --profile nightly --write docs/stability.md
 
+Each profile has its own table in the file (``stability_matrix`` and
+``stability_matrix_nightly`` marker comments).
+
 The cells and their checks are those of the test (tests/stress/matrix.py); this script
 records, per cell, how many cases ran (how many were clear errors), the obscurance range
 seen, and the worst measured deviation of each kind: fast against the NumPy reference,
@@ -22,8 +25,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from stress import matrix as M  # noqa: E402
 from _docs import replace_section  # noqa: E402  (benchmarks/, the script's folder)
 
-BEGIN = "<!-- stability_matrix: begin -->"
-END = "<!-- stability_matrix: end -->"
+def markers(prof):
+    """The begin and end marker comments of profile ``prof``'s table."""
+    name = "stability_matrix" if prof == "ci" else f"stability_matrix_{prof}"
+    return f"<!-- {name}: begin -->", f"<!-- {name}: end -->"
 
 
 def _fmt(x):
@@ -33,7 +38,8 @@ def _fmt(x):
 
 
 def table(prof, cells=None):
-    lines = [BEGIN, ""]
+    begin, end = markers(prof)
+    lines = [begin, ""]
     t_all = time.perf_counter()
     rows = []
     for name in cells or M.CELLS:
@@ -56,7 +62,7 @@ def table(prof, cells=None):
                  "and reference, 2 cores).")
     lines += ["", "| cell | cases (clear errors) | A seen | fast vs reference | vs the "
               "rescaled / re-encoded case | A on planes | seconds |",
-              "|---|---|---|---|---|---|---|"] + rows + ["", END]
+              "|---|---|---|---|---|---|---|"] + rows + ["", end]
     return "\n".join(lines)
 
 
@@ -69,7 +75,7 @@ def main():
     cells = args.cells.split(",") if args.cells else None
     text = table(args.profile, cells)
     if args.write:
-        replace_section(args.write, BEGIN, END, text)
+        replace_section(args.write, *markers(args.profile), text)
     else:
         print(text)
 

@@ -514,7 +514,7 @@ def cell_directions(prof):
 
 def cell_b0(prof):
     """Bin length B0 = 1 .. 64 (longer than the buffer), with and without LOD, one and
-    two views."""
+    two views; mipmap (whose texels are B0 wide) with one view."""
     h, w = _pick(prof, (10, 16), (36, 64))
     out = []
     for b0 in _pick(prof, (1, 2, 5, 64), (1, 2, 3, 5, 8, 16, 32, 64)):
@@ -526,6 +526,8 @@ def cell_b0(prof):
                     return (GBuffer(bumpy(h, w, 11), perspective(h, w)),
                             small_settings(b0=b0, lod=lod, views=views, near_radius=2.0))
                 out.append(Case(f"B0 = {b0}, lod {lod}, {views} view(s)", build, "ssffao"))
+                if views == 1:
+                    out.append(Case(f"B0 = {b0}, lod {lod}, mipmap", build, "mipmap"))
     out.append(Case("B0 = 0 (refused)", lambda: (None, small_settings(b0=0)),
                     error=(ValueError, r"b0 must be between")))
     return out
