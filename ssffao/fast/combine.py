@@ -85,7 +85,37 @@ def _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, oc):
     """Phase 1: the slice frame and the march's start of every receiver of the block.
     The opposite half-direction (``sense`` 1) mirrors sense 0's frames in place: ``T^``
     flips, so ``a``, ``rho`` and the ``t``-components change sign (exactly what
-    :func:`receiver_frame` would compute)."""
+    :func:`receiver_frame` would compute).
+
+    Parameters
+    ----------
+    mc : MarchC
+        The march settings (method, ``far_only``, ``reach``).
+    cam : CameraC
+        The camera.
+    dirc : DirC
+        The half-direction of ``sense`` (its in-plane axis, ``|T|``, the orientation's
+        screen direction).
+    sense : int
+        0: half-direction ``k`` (frames computed); 1: ``k + N/2`` (sense 0's frames
+        mirrored).
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    ds : (n,) float64
+        Each receiver's depth (view units).
+    nrm : (n, 3) float64
+        Each receiver's unit view-space normal.
+    order : (n,) int64
+        Receiver indices in sweep-line order (:func:`_line_order`).
+    lo : int
+        Position in ``order`` of the block's first receiver: ``st[j]`` is receiver
+        ``order[lo + j]``.
+    st : (m,) STATE
+        The block's state, one record per receiver (``m <= _BLOCK``; written, with
+        ``sense`` 1 after reading sense 0's frames).
+    oc : OrientC
+        The sweep orientation (its grid's ``line0``).
+    """
     from_receiver = mc.method == M_DENSE or not mc.far_only
     for j in range(st.shape[0]):
         i = order[lo + j]
@@ -115,7 +145,33 @@ def _begin(mc, cam, dirc, sense, rows, cols, ds, nrm, order, lo, st, oc):
 
 @numba.njit(**JIT)
 def _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters):
-    """Phase 2: the near field (or, for the dense method, the whole march)."""
+    """Phase 2: the near field (or, for the dense method, the whole march).
+
+    Parameters
+    ----------
+    mc : MarchC
+        The march settings (method, near radius, ``B0``, falloff distance, quadrature,
+        ``bent``).
+    fo : FalloffC
+        The falloff.
+    sh : SheetC
+        The sheet of the whole buffer.
+    dirc : DirC
+        The half-direction, with its near-field stencil.
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    order : (n,) int64
+        Receiver indices in sweep-line order (:func:`_line_order`).
+    lo : int
+        Position in ``order`` of the block's first receiver: ``st[j]`` is receiver
+        ``order[lo + j]``.
+    st : (m,) STATE
+        The block's state from :func:`_begin` (in place: horizon, previous sample,
+        ``near``, ``bv, bt`` and ``done``).
+    counters : (len(_STATS),) int64
+        The block's work counters (in place: near samples, raises and wide raises, marches
+        stopped by the reach skip).
+    """
     for j in range(st.shape[0]):
         i = order[lo + j]
         e = st[j]
@@ -162,7 +218,34 @@ def _far(mc, fo, px, dirc, persp, st, oc, counters):
 
 @numba.njit(**JIT)
 def _point_far(mc, fo, sh, pyr, dirc, rows, cols, order, lo, st, counters):
-    """Phase 3 (mipmap, sparse): the far field of point samples on P's own line."""
+    """Phase 3 (mipmap, sparse): the far field of point samples on P's own line.
+
+    Parameters
+    ----------
+    mc : MarchC
+        The march settings (method, near radius, ``B0``, levels, ratio, ``bent``, ...).
+    fo : FalloffC
+        The falloff.
+    sh : SheetC
+        The sheet of the whole buffer (sampled by the sparse baseline).
+    pyr : PyramidC
+        The depth pyramid (mipmap; sparse: an empty one).
+    dirc : DirC
+        The half-direction.
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    order : (n,) int64
+        Receiver indices in sweep-line order (:func:`_line_order`).
+    lo : int
+        Position in ``order`` of the block's first receiver: ``st[j]`` is receiver
+        ``order[lo + j]``.
+    st : (m,) STATE
+        The block's state after the near field (in place: ``far``, and ``bv, bt`` added to;
+        receivers with ``done`` are skipped).
+    counters : (len(_STATS),) int64
+        The block's work counters (in place: far samples, raises and wide raises, marches
+        stopped by the reach skip).
+    """
     for j in range(st.shape[0]):
         e = st[j]
         if e.done:
@@ -273,7 +356,28 @@ def _add_bent(cam, dirc, st, rows, cols, order, lo, weights, out_bent):
     bent-normal moment: :func:`ssffao.reference.slices.unoccluded_moment` less the
     raises' moment, carried into view space by the slice plane's axes
     (:func:`ssffao.reference.slices.slice_axes`: ``e_a = (T^, 0)``,
-    ``e_b = (q_x, q_y, -1) / kappa``)."""
+    ``e_b = (q_x, q_y, -1) / kappa``).
+
+    Parameters
+    ----------
+    cam : CameraC
+        The camera.
+    dirc : DirC
+        The half-direction (its in-plane axis ``T^``).
+    st : (m,) STATE
+        The block's state after the march (frame, and the raises' moment ``bv, bt``).
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    order : (n,) int64
+        Receiver indices in sweep-line order (:func:`_line_order`).
+    lo : int
+        Position in ``order`` of the block's first receiver: ``st[j]`` is receiver
+        ``order[lo + j]``.
+    weights : (n,) float64
+        ``W_k`` of each receiver (radians).
+    out_bent : (n, 3) float64
+        The bent normals' view-space moments (in place).
+    """
     thx, thy = dirc.thx, dirc.thy
     for j in range(st.shape[0]):
         i = order[lo + j]
@@ -301,7 +405,23 @@ def _add_bent(cam, dirc, st, rows, cols, order, lo, weights, out_bent):
 
 @numba.njit(**JIT)
 def _line_order(sin_k, cos_k, rows, cols, line0, n_lines, order, line_of):
-    """Receivers sorted by sweep line (counting sort, stable: raster order within a line)."""
+    """Receivers sorted by sweep line (counting sort, stable: raster order within a line).
+
+    Parameters
+    ----------
+    sin_k, cos_k : float
+        ``sin``, ``cos`` of the orientation's screen angle ``alpha_k``.
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    line0 : int
+        Sweep-grid index of the grid's line 0 (``OrientC.line0``).
+    n_lines : int
+        Sweep lines of the grid.
+    order : (n,) int64
+        Out: receiver indices sorted by sweep line.
+    line_of : (n,) int64
+        Out: each receiver's sweep line (0-based in the grid).
+    """
     n = rows.shape[0]
     counts = np.zeros(n_lines + 1, np.int64)
     for i in range(n):

@@ -85,9 +85,70 @@ def point_far_march(fr, hc, hs, qa, qb, kind, sh, pyr, mip, dirc, mc, fo, rho0, 
                     v0, s_p, x, t_reach):
     """Far field of the mipmap (``mip``) or sparse baseline from boundary ``x``: one point
     per bin, at its centre on the receiver's own line; the first bin centre at least
-    ``t_reach`` pixels away is the last sample (the reach skip). Returns
-    ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, stop, m_v, m_t)`` (``m_v, m_t``:
-    the bent normal's moment, with ``mc.bent``)."""
+    ``t_reach`` pixels away is the last sample (the reach skip).
+
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame ``(pa, pb, va, vb, ta, tb, c, s)`` (module docstring of
+        :mod:`ssffao.fast.slices`; ``P`` in view units).
+    hc, hs : float
+        The horizon's unit vector in the ``(V, t)`` frame (where the near field left it).
+    qa, qb : float
+        The previous sample in the slice plane (view units), of kind ``kind``.
+    kind : int
+        ``PREV_NONE``, ``PREV_POINT`` or ``PREV_SKIRT``: what ``(qa, qb)`` stands for.
+    sh : SheetC
+        The sheet of the whole buffer (:func:`~ssffao.fast.sheet.sheet_constants`): its
+        shape and camera kind, and the depth the sparse baseline samples.
+    pyr : PyramidC
+        The depth pyramid (:func:`pack_pyramid`), read with ``mip``; sparse: an empty one
+        (:func:`empty_pyramid`).
+    mip : bool
+        Read the pyramid (mipmap) instead of the sheet (sparse).
+    dirc : DirC
+        The half-direction (sense ``sigma``, the orientation's screen direction
+        ``ca_k, sa_k``, ``|T|``).
+    mc : MarchC
+        The march settings (``B0``, levels, ratio, falloff distance, quadrature, ``bent``).
+    fo : FalloffC
+        The falloff.
+    rho0, kappa : float
+        The receiver's in-plane ray (:func:`~ssffao.fast.slices.receiver_frame`): the bin
+        centre ``t`` pixels ahead lies on the ray ``(rho0 + t |T|, kappa)`` (per unit
+        depth; orthographic: ``rho`` in view units, ``kappa = 1``).
+    u0, v0 : float
+        The receiver's pixel centre (pixels).
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+    x : int
+        The far field's first bin boundary (steps; :func:`~ssffao.fast.schedule.near_end_int`).
+    t_reach : float
+        The reach skip's distance (pixels; :func:`~ssffao.fast.skips.reach_own`; ``inf``:
+        off).
+
+    Returns
+    -------
+    hc, hs : float
+        The horizon after the march.
+    qa, qb : float
+        The previous sample after the march (slice plane, view units).
+    kind : int
+        Its kind (``PREV_*``).
+    dI : float
+        The far field's part of the half-slice integral ``I``.
+    samples : int
+        Bins sampled (sky ones included).
+    raises : int
+        Horizon raises.
+    wide : int
+        Raises whose quadrature used more than one node (or the closed form).
+    stop : int
+        1 when the reach skip ended the march, else 0.
+    m_v, m_t : float
+        The raises' moment for the bent normal, along ``V`` and ``t`` (with ``mc.bent``,
+        else 0).
+    """
     h, w = sh.h, sh.w
     persp = sh.persp
     pa, pb, va, vb, ta, tb, c, s = fr

@@ -49,9 +49,67 @@ def near_march(fr, hc, hs, qa, qb, kind, sh, row, col, dirc, rho0, kappa, limit,
     ``kind``; the march takes the first sample at or beyond ``t_reach`` (pixels; the
     reach skip) and stops after it.
 
-    ``sh``: the sheet (``SheetC``); ``rho0, kappa``: the receiver's in-plane ray.
-    With ``bent``, the raises' moment for the bent normal (:func:`bent_moment`) is summed
-    too. Returns ``(hc, hs, qa, qb, kind, dI, samples, raises, wide, reached, m_v, m_t)``.
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame ``(pa, pb, va, vb, ta, tb, c, s)`` (module docstring of
+        :mod:`ssffao.fast.slices`; ``P`` in view units).
+    hc, hs : float
+        The horizon's unit vector ``(cos theta_h, sin theta_h)`` in the ``(V, t)`` frame.
+    qa, qb : float
+        The previous sample in the slice plane (view units), of kind ``kind``.
+    kind : int
+        ``PREV_NONE``, ``PREV_POINT`` or ``PREV_SKIRT``: what ``(qa, qb)`` stands for.
+    sh : SheetC
+        The sheet ``q`` of the whole buffer (:func:`~ssffao.fast.sheet.sheet_constants`).
+    row, col : int
+        The receiver's buffer pixel.
+    dirc : DirC
+        The half-direction (:func:`~ssffao.fast.constants.direction_constants`): its screen
+        direction, ``|T|`` and near-field stencil (``near_tw``, ``near_off``, ``near_rc``:
+        addresses of ``(n_near, 4)`` float64, ``(n_near, 3)`` and ``(n_near, 6)`` int64).
+    rho0, kappa : float
+        The receiver's in-plane ray (:func:`~ssffao.fast.slices.receiver_frame`): the
+        sample ``t`` pixels ahead lies on the ray ``(rho0 + t |T|, kappa)`` (per unit
+        depth; orthographic: ``rho`` in view units, ``kappa = 1``).
+    limit : float
+        Only samples with ``t < limit`` are taken (pixels: the distance to the far field's
+        first bin boundary; ``inf`` for the dense method).
+    t_reach : float
+        The reach skip's distance (pixels; :func:`~ssffao.fast.skips.reach_own`; ``inf``:
+        off).
+    endpoint : bool
+        Falloff at the sample, ``F(|S - P|)``, instead of at the segment
+        (``MarchC.endpoint``).
+    fo : FalloffC
+        The falloff (:func:`~ssffao.fast.constants.falloff_constants`).
+    quad_depth : int
+        Bisections of the falloff quadrature (``2 ** quad_depth`` nodes per piece); ``-1``:
+        the closed form.
+    bent : bool
+        Also sum the raises' moment for the bent normal (:func:`bent_moment`).
+
+    Returns
+    -------
+    hc, hs : float
+        The horizon after the march.
+    qa, qb : float
+        The previous sample for the next stage (slice plane, view units).
+    kind : int
+        Its kind (``PREV_*``).
+    dI : float
+        The march's part of the half-slice integral ``I`` (the raised intervals'
+        obscurance).
+    samples : int
+        Samples read (sky ones included).
+    raises : int
+        Horizon raises.
+    wide : int
+        Raises whose quadrature used more than one node (or the closed form).
+    reached : bool
+        The reach skip ended the march.
+    m_v, m_t : float
+        The raises' moment for the bent normal, along ``V`` and ``t`` (0 without ``bent``).
     """
     h, w = sh.h, sh.w
     q = sh.q

@@ -72,7 +72,29 @@ def lod_step(points, valid, support, i, fine_off, fine_n, coarse_off, coarse_n, 
     union of the supports (two views) of fine bins ``fine_off + 2k - shift`` and
     ``fine_off + 2k + 1 - shift`` (``shift = k0_fine - 2 k0_coarse``, 0 or 1) that exist
     and hold data (``fine_n`` fine and ``coarse_n`` coarse bins). The coarse bins must start
-    empty (invalid, support ``-inf``); two views' end points are formed after."""
+    empty (invalid, support ``-inf``); two views' end points are formed after.
+
+    Parameters
+    ----------
+    points : (n_lines, n_cols, 2) float64
+        The bins' end points ``(a, b)`` of every level (view units; one view), read and
+        written (:func:`_build_lines`).
+    valid : (n_lines, n_cols) bool
+        Whether a bin has data, read and written.
+    support : (n_lines, n_cols, 2) float64, or (1, 1, 2) with one view
+        The bins' support values ``(m_+, m_-)`` (view units; two views), read and written.
+    i : int
+        The line (row of the three arrays).
+    fine_off, fine_n : int
+        The fine level's first column and its bins per line.
+    coarse_off, coarse_n : int
+        The coarse level's first column and its bins per line.
+    shift : int
+        ``k0_fine - 2 k0_coarse`` (0 or 1): the index of the first fine bin within the
+        first coarse bin's pair.
+    views : int
+        1 or 2: the views of the proxy (``Settings.views``).
+    """
     for k in range(coarse_n):
         dst = coarse_off + k
         for c in range(2):
@@ -94,7 +116,47 @@ def lod_step(points, valid, support, i, fine_off, fine_n, coarse_off, coarse_n, 
 def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, level_off,
                  level_nb, level_k0, points, valid, support):
     """Per sweep line: level-0 bins from the sheet samples of steps ``m_lo .. m_hi - 1``,
-    then every coarser level from its finer one. ``points[i, level_off[l] + k]``."""
+    then every coarser level from its finer one. ``points[i, level_off[l] + k]``.
+
+    Parameters
+    ----------
+    sh : SheetC
+        The sheet of the whole buffer (:func:`~ssffao.fast.sheet.sheet_constants`).
+    cam : CameraC
+        The camera (:func:`~ssffao.fast.constants.camera_constants`).
+    alpha : float
+        The orientation's screen angle ``alpha_k`` (radians; ``SweepGrid.alpha``).
+    line0 : int
+        Sweep-grid index of the grid's line 0 (``SweepGrid.line0``): row ``i`` of the
+        arrays is the line whose centre is ``line0 + i + 1/2`` pixels across.
+    m0, m_end : int
+        The grid's first and one-past-last step (``SweepGrid.m0``, ``m0 + n_steps``).
+    b0 : int
+        Bin length of LOD level 0 (steps).
+    views : int
+        1: a bin keeps its highest sample; 2: the support values of two tilted views.
+    tilt : float
+        The two views' tilt ``beta`` from the up direction ``-b`` (radians;
+        ``Settings.view_tilt_deg``).
+    m_lo, m_hi : (n_lines,) int64
+        Per line, the first and one-past-last step to sample (the skips' ``m_range``;
+        clipped to ``m0 .. m_end``).
+    level_off : (L,) int64
+        First column of each level's bins in a line's row of ``points``.
+    level_nb : (L,) int64
+        Bins per line of each level.
+    level_k0 : (L,) int64
+        Absolute index of each level's first bin (bin ``k`` of level ``l`` holds steps
+        ``[k B0 2^l, (k + 1) B0 2^l)``).
+    points : (n_lines, n_cols, 2) float64
+        Out: each bin's end point ``(a, b)`` in its line's plane (view units; 0 where the
+        bin has no data), ``n_cols = sum(level_nb)``.
+    valid : (n_lines, n_cols) bool
+        Out: whether a bin has data.
+    support : (n_lines, n_cols, 2) float64, or (1, 1, 2) with one view
+        Out, two views: each bin's support values ``(m_+, m_-)`` (view units; 0 where the
+        bin has no data). Not used with one view.
+    """
     n_lines = points.shape[0]
     level_count = level_off.shape[0]
     ca, sa = math.cos(alpha), math.sin(alpha)
@@ -221,7 +283,32 @@ def _split_flags(points, valid, level_off, level_nb, level_k0, data_off, h_cap, 
     at ``h = v_i - 1``: its windows below that lie inside line ``i``'s proven window of
     half-width ``v_i - 1``. The least and largest ``b`` of a window come from sparse
     tables (minima and maxima of ``2^j`` consecutive lines), so a column costs
-    ``O(n log h_cap)`` instead of ``O(n h_cap)``; ``v`` is what the search from 0 finds."""
+    ``O(n log h_cap)`` instead of ``O(n h_cap)``; ``v`` is what the search from 0 finds.
+
+    Parameters
+    ----------
+    points : (n_lines, n_cols, 2) float64
+        The bins' end points ``(a, b)`` of every level (view units; :func:`_build_lines`);
+        only ``b`` is read.
+    valid : (n_lines, n_cols) bool
+        Whether a bin has data.
+    level_off, level_nb, level_k0 : (L,) int64
+        Per level: its first column in a line's row of ``points``, its bins per line and
+        the absolute index of its first bin.
+    data_off : (L,) int64
+        First row of each level in the running sums ``data`` and in ``flags`` (row
+        ``data_off[l] + i nb[l] + k``, ``i = 0 .. n_lines``).
+    h_cap : (L,) int64
+        Per level, the largest sector half-width (lines) of the schedule's split tests
+        (:func:`~ssffao.fast.schedule.split_windows`; the caller puts 254, any window, for
+        the last level); levels ``>= 1`` are read, capped at 254.
+    split : float
+        The split ratio ``MarchC.split`` (``Settings.lod_split``): a bin splits where
+        ``max(d_0, d_1) > split min(d_0, d_1)``.
+    flags : (n_rows,) uint8
+        Out: ``v`` per row of ``data`` (``ProxyC.no_split``). The rows of level 0 and the
+        last row (``i = n_lines``) of each bin are not written (the caller zeroes them).
+    """
     n_lines = points.shape[0]
     n_levels = level_off.shape[0]
     u = 2.0 ** -53

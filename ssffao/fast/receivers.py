@@ -6,8 +6,8 @@ The preparation is :meth:`ssffao.gbuffer.GBuffer.view_normals` operation for ope
 (scale by the largest component, normalise, bend a normal that faces away into view), so
 the normals are the reference's to the last bit (``tests/test_fast_receivers.py``). Bad
 normals (NaN, infinite or zero at a pixel of finite depth, guard band included) are
-reported by the reference's own checks, which name the first pixel. Normals reconstructed from depth (no normals given)
-come from the reference."""
+reported by the reference's own checks, which name the first pixel. Normals
+reconstructed from depth (no normals given) come from the reference."""
 
 from __future__ import annotations
 
@@ -31,7 +31,25 @@ def _receiver_normals(normals, rows, cols, persp, ax, ay, cx, cy, out, bad):
     it; ``bad[i] = 1`` where it is not finite or zero-length (``out[i]`` is then unset).
     The view direction is ``(-rx, -ry, 1) / |.|`` with ``rx = (u - cx) / ax``,
     ``ry = -(v - cy) / ay`` (perspective: ``ax, ay = fx, fy``), or ``(0, 0, 1)``
-    (orthographic)."""
+    (orthographic).
+
+    Parameters
+    ----------
+    normals : (H, W, 3) float64
+        The G-buffer's normals as given (view space, any length).
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    persp : bool
+        Perspective camera.
+    ax, ay : float
+        ``fx, fy`` (pixels) under perspective; not read orthographic (the caller passes 1).
+    cx, cy : float
+        The principal point (pixels).
+    out : (n, 3) float64
+        Out: each receiver's prepared unit normal.
+    bad : (n,) uint8
+        Out: 1 where the normal is not finite or zero (the caller zeroes it first).
+    """
     for i in numba.prange(rows.shape[0]):
         r, c = rows[i], cols[i]
         x, y, z = normals[r, c, 0], normals[r, c, 1], normals[r, c, 2]

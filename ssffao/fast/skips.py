@@ -98,7 +98,40 @@ def reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, 
     A window line's point at along-distance ``>= r`` has ``rho >= rho0 + slope r - C``
     (``C = |c_i| (hw_scale B0 / 4 + 1)``: the window's lateral extent) and its line's
     ``kappa`` in ``[kmin, kmax]``; its in-plane angle ``atan(rho / kappa)`` is then at
-    least ``atan(rho / kmax)`` (``rho >= 0``) or ``atan(rho / kmin)`` (``rho < 0``)."""
+    least ``atan(rho / kmax)`` (``rho >= 0``) or ``atan(rho / kmin)`` (``rho < 0``).
+
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame (:func:`~ssffao.fast.slices.receiver_frame`); only
+        ``P = (pa, pb)`` is read (view units).
+    rho0, kappa : float
+        The receiver's in-plane ray (per unit depth; orthographic: ``rho`` in view units,
+        ``kappa = 1``).
+    tlen : float
+        ``|T|``, the change of ``rho`` per pixel; not read (``slope`` includes it).
+    persp : bool
+        Perspective camera.
+    reach : float
+        The falloff's support (view units; ``inf``: the skip is off).
+    c_i : float
+        ``d rho / d line`` of the orientation (``OrientC.c_i``).
+    slope : float
+        The least growth of ``rho`` per pixel over a sector window (``OrientC.slope``,
+        :func:`window_slope`); not ``> 0``: no bound, ``inf``.
+    hw_scale : float
+        ``MarchC.hw_scale``: a sector window at distance ``r`` spans ``hw_scale r`` lines.
+    b0 : int
+        Bin length of LOD level 0 (steps).
+    kmin, kmax : float
+        The least and the largest ``kappa`` of the lines the windows can reach
+        (:func:`kappa_range`).
+
+    Returns
+    -------
+    r : float
+        The boundary distance (pixels from the receiver); ``inf``: none, or the skip is off.
+    """
     if not reach < math.inf or not slope > 0.0:
         return math.inf
     pa, pb = fr[0], fr[1]
@@ -136,6 +169,26 @@ def level_cap(r_max: float, b0: int, ratio: float, n_levels: int) -> int:
 
 @numba.njit(**JIT)
 def _sky_ranges(finite, ca, sa, line0, n_lines, m0, m_end, lo, hi):
+    """The steps ``[lo, hi)`` of :func:`sky_ranges` per sweep line: the span of steps
+    ``floor(s) - 1 .. floor(s) + 1`` over the finite pixel centres on the line or on
+    either neighbour (``s``: their along-coordinate), clipped to ``[m0, m_end)``;
+    ``lo = hi = 0`` for a line with none (or nothing left after the clip).
+
+    Parameters
+    ----------
+    finite : (H, W) bool
+        ``isfinite(depth)``: the buffer's non-sky pixels.
+    ca, sa : float
+        ``cos``, ``sin`` of the orientation's screen angle (``SweepGrid.alpha``).
+    line0 : int
+        Sweep-grid index of the grid's line 0 (``SweepGrid.line0``).
+    n_lines : int
+        Sweep lines of the grid.
+    m0, m_end : int
+        The grid's first and one-past-last step (``SweepGrid.m0``, ``m0 + n_steps``).
+    lo, hi : (n_lines,) int64
+        Out: per line, the first and one-past-last step to sample.
+    """
     h, w = finite.shape
     for i in range(n_lines):
         lo[i] = m_end
@@ -183,7 +236,43 @@ def window_reach(fr, rho0, kappa, tlen, persp, reach, oc, hw_scale, b0, s_p, sen
     coordinate ``s_p``, sweep line ``line``) of the orientation ``oc`` (``OrientC``)
     marching in sense ``sense`` (``+1``: along ``T``, ``-1``: against it), over the
     ``kappa`` of the lines its sector windows can reach before the grid ends at
-    ``oc.s_lo`` / ``oc.s_hi``: pixels from the receiver."""
+    ``oc.s_lo`` / ``oc.s_hi``: pixels from the receiver.
+
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame for the sense marched
+        (:func:`~ssffao.fast.slices.receiver_frame`; ``P`` in view units).
+    rho0, kappa : float
+        Its in-plane ray (per unit depth; orthographic: ``rho`` in view units,
+        ``kappa = 1``).
+    tlen : float
+        ``|T|``, the change of ``rho`` per pixel (passed on to :func:`reach_window`, which
+        does not read it).
+    persp : bool
+        Perspective camera.
+    reach : float
+        The falloff's support (view units; ``MarchC.reach``, ``inf``: the skip is off).
+    oc : OrientC
+        The sweep orientation (:func:`~ssffao.fast.constants.orientation_constants`): its
+        grid's extent, ``c_i``, ``slope`` and the lines' ``q``.
+    hw_scale : float
+        ``MarchC.hw_scale``: a sector window at distance ``r`` spans ``hw_scale r`` lines.
+    b0 : int
+        Bin length of LOD level 0 (steps).
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+    sense : int or float
+        ``+1`` or ``-1`` (``DirC.sigma``).
+    line : int
+        The receiver's sweep line (0-based in the grid).
+
+    Returns
+    -------
+    r : float
+        The boundary distance (pixels from the receiver) of :func:`reach_window`; ``inf``:
+        none, or the skip is off.
+    """
     r_end = (oc.s_hi - s_p) if sense > 0 else (s_p - oc.s_lo)
     hmax = half_width(r_end + b0, hw_scale) + 1
     kmin, kmax = kappa_range(oc.q_first, oc.q_step, line - hmax, line + hmax, oc.n_lines)
@@ -193,7 +282,32 @@ def window_reach(fr, rho0, kappa, tlen, persp, reach, oc, hw_scale, b0, s_p, sen
 
 @numba.njit(**PARALLEL)
 def _receiver_reach(cam, oc, rows, cols, ds, nrm, hw_scale, b0, reach, line_of, out_r):
-    """Per receiver: the larger :func:`window_reach` of its two senses (``out_r``)."""
+    """Per receiver: the larger :func:`window_reach` of its two senses (``out_r``).
+
+    Parameters
+    ----------
+    cam : CameraC
+        The camera (:func:`~ssffao.fast.constants.camera_constants`).
+    oc : OrientC
+        The sweep orientation (:func:`~ssffao.fast.constants.orientation_constants`).
+    rows, cols : (n,) int64
+        Buffer pixel of each receiver.
+    ds : (n,) float64
+        Each receiver's depth (view units).
+    nrm : (n, 3) float64
+        Each receiver's unit view-space normal.
+    hw_scale : float
+        ``MarchC.hw_scale``: a sector window at distance ``r`` spans ``hw_scale r`` lines.
+    b0 : int
+        Bin length of LOD level 0 (steps).
+    reach : float
+        The falloff's support (view units; ``MarchC.reach``).
+    line_of : (n,) int64
+        Each receiver's sweep line (0-based in the grid;
+        :func:`~ssffao.fast.combine._line_order`).
+    out_r : (n,) float64
+        Out: each receiver's reach distance (pixels; ``inf``: none).
+    """
     for i in numba.prange(rows.shape[0]):
         u, v = cols[i] + 0.5, rows[i] + 0.5
         s_p = u * oc.ca_k + v * oc.sa_k

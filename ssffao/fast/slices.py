@@ -42,7 +42,31 @@ def receiver_frame(cam, thx, thy, u, v, d, nx, ny, nz):
     """Slice frame of a receiver at pixel centre ``(u, v)``, depth ``d``, view-space normal
     ``(nx, ny, nz)``, for the half-direction with in-plane axis ``(thx, thy)``.
 
-    Returns ``(rho, kappa, fr)`` with ``fr = (pa, pb, va, vb, ta, tb, c, s)``."""
+    Parameters
+    ----------
+    cam : CameraC
+        The camera (:func:`~ssffao.fast.constants.camera_constants`).
+    thx, thy : float
+        The half-direction's unit in-plane axis ``T^`` (view-space x, y; ``DirC.thx``,
+        ``DirC.thy``).
+    u, v : float
+        The receiver's pixel centre (pixels).
+    d : float
+        Its depth (view units).
+    nx, ny, nz : float
+        Its unit view-space normal.
+
+    Returns
+    -------
+    rho : float
+        ``r . T^`` of the receiver's ray ``r`` (:func:`ray_xy`: per unit depth;
+        orthographic: view units).
+    kappa : float
+        ``sqrt(1 + q^2)``, ``q = T^ x r`` (orthographic: 1).
+    fr : tuple of 8 float
+        The slice frame ``(pa, pb, va, vb, ta, tb, c, s)``: ``P`` (view units), the unit
+        vectors ``V`` and ``t``, ``c = n . V`` and ``s = n . t`` (module docstring).
+    """
     rx, ry = ray_xy(cam, u, v)
     rho = rx * thx + ry * thy
     if cam.persp:
@@ -199,7 +223,31 @@ def _sincos_small(x):
 def _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r):
     """The exact integral of ``g F(D)`` over the directions ``u_a .. u_b`` (``w`` apart)
     for the rational falloff, the occluder on the line ``x + mu e`` (every ray of the piece
-    meets it): :func:`ssffao.reference.slices.line_integral_rational`, in scalars."""
+    meets it): :func:`ssffao.reference.slices.line_integral_rational`, in scalars.
+
+    Parameters
+    ----------
+    c, s : float
+        The normal's components ``c = n . V``, ``s = n . t``.
+    uac, uas : float
+        ``u_a``, the piece's first direction (unit vector in the ``(V, t)`` frame).
+    ubc, ubs : float
+        ``u_b``, its last direction (``u_a x u_b > 0``).
+    w : float
+        The angle from ``u_a`` to ``u_b`` (radians).
+    xc, xs : float
+        ``x``: a point of the occluder's line relative to ``P``, in the ``(V, t)`` frame
+        (view units).
+    ec, es : float
+        ``e``: the line's direction in the same frame (any length).
+    inv_r : float
+        ``1 / R``, the falloff's radius ``fo.radius`` inverted (per view unit).
+
+    Returns
+    -------
+    float
+        The integral of ``g F(D)`` over the piece (0 where ``k^2 > K2_NEGLIGIBLE``).
+    """
     n2 = ec * ec + es * es
     ie2 = 1.0 / n2
     hk = (xc * es - xs * ec) * inv_r
@@ -252,7 +300,37 @@ def _exact_piece(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, segment, inv_r):
     """``(integral of g F, integral of g)`` over a wide piece for the rational falloff
     (:func:`ssffao.reference.slices._exact_on_line`): a segment that every ray of the piece
     meets, or a half-line that the rays reach up to its direction. Not inlined: the
-    quadrature's callers stay small, which the midpoint rule's speed depends on."""
+    quadrature's callers stay small, which the midpoint rule's speed depends on.
+
+    Parameters
+    ----------
+    c, s : float
+        The normal's components ``c = n . V``, ``s = n . t``.
+    uac, uas : float
+        ``u_a``, the piece's first direction (unit vector in the ``(V, t)`` frame).
+    ubc, ubs : float
+        ``u_b``, its last direction (``u_a x u_b > 0``).
+    w : float
+        The angle from ``u_a`` to ``u_b`` (radians).
+    xc, xs : float
+        ``x``: the segment's start, or the half-line's, relative to ``P`` in the ``(V, t)``
+        frame (view units).
+    ec, es : float
+        ``e``: with ``segment`` the segment's end minus its start (view units), otherwise
+        the half-line's direction (any length).
+    segment : bool
+        The occluder is the segment ``x .. x + e`` (else the half-line ``x + mu e``,
+        ``mu >= 0``).
+    inv_r : float
+        ``1 / R``, the falloff's radius ``fo.radius`` inverted (per view unit).
+
+    Returns
+    -------
+    num : float
+        The integral of ``g F`` over the piece (a half-line: over the rays that reach it).
+    measure : float
+        The integral of ``g`` over the whole piece, ``G(theta_b) - G(theta_a)``.
+    """
     measure = _measure(c, s, uac, uas, ubc, ubs, w)
     if segment:
         return _rational_line(c, s, uac, uas, ubc, ubs, w, xc, xs, ec, es, inv_r), measure
@@ -286,9 +364,49 @@ def _piece(c, s, uac, uas, ubc, ubs, sin_p, cos_p, w, xc, xs, ec, es, segment, l
     rational falloff with ``piece_integral="closed_form"``) integrates a wide piece
     exactly instead (:func:`_exact_piece`).
 
-    Returns ``(num, den, scale, wide)``: ``num = sum_i g_i F_i``, ``den = sum_i g_i`` and
-    the factor ``scale = w / (n nn)`` that turns them into integrals (an exact piece:
-    the integrals themselves, ``scale = 1``); ``wide``: more than one node, or exact."""
+    Parameters
+    ----------
+    c, s : float
+        The normal's components ``c = n . V``, ``s = n . t``.
+    uac, uas : float
+        ``u_a``, the piece's first direction (unit vector in the ``(V, t)`` frame).
+    ubc, ubs : float
+        ``u_b``, its last direction (``u_a x u_b = sin_p``).
+    sin_p, cos_p : float
+        Sine and cosine of the angle from ``u_a`` to ``u_b`` (``sin_p`` not ``> 0``: an
+        empty piece, all sums 0).
+    w : float
+        That angle (radians).
+    xc, xs : float
+        ``x``: the occluder's start relative to ``P``, in the ``(V, t)`` frame (view units).
+    ec, es : float
+        ``e``: with ``segment`` the segment's end minus its start (view units), otherwise
+        the half-line's direction (any length).
+    segment : bool
+        The occluder is the segment ``x .. x + e`` (else the half-line ``x + mu e``,
+        ``mu >= 0``).
+    len1 : float
+        ``|x + e|``: the distance to the segment's end (view units; read with ``segment``).
+    fo : FalloffC
+        The falloff.
+    inv_r : float
+        ``1 / fo.radius`` (per view unit).
+    quad_depth : int
+        Bisections of the midpoint rule (``n = 2 ** quad_depth`` nodes); ``-1``: the closed
+        form (:func:`_exact_piece`).
+
+    Returns
+    -------
+    num : float
+        ``sum_i g_i F_i`` (an exact piece: the integral of ``g F`` itself).
+    den : float
+        ``sum_i g_i`` (an exact piece: the integral of ``g`` itself).
+    scale : float
+        The factor ``w / (n nn)`` that turns ``num`` and ``den`` into integrals (an exact
+        piece: 1).
+    wide : bool
+        More than one node, or exact.
+    """
     if not (sin_p > 0.0):
         return 0.0, 0.0, 1.0, False
     if cos_p > 0.0 and sin_p < NARROW_SIN:
@@ -358,7 +476,49 @@ def near_raise(fr, hc, hs, wv, wt, kind, xc, xs, sample_a, sample_b, persp, endp
     """:func:`raise_interval` for a dense (near-field) sample, which needs no clip: one
     piece ``[theta_S, theta_h]`` against the segment from the previous sample (``x``: it
     relative to ``P`` in the ``(V, t)`` frame) or, after a gap, against ``S``'s skirt.
-    Returns ``(dI, new_hc, new_hs, wide, measure)``."""
+
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame ``(pa, pb, va, vb, ta, tb, c, s)`` (module docstring;
+        ``P`` in view units).
+    hc, hs : float
+        The horizon ``u_h`` before the raise (unit vector in the ``(V, t)`` frame).
+    wv, wt : float
+        ``w = S - P`` along ``V`` and ``t`` (view units), for a sample ``S`` that raises
+        the horizon.
+    kind : int
+        The previous sample's kind: ``PREV_NONE`` (falloff at ``|S - P|``), ``PREV_POINT``
+        (the segment from it) or ``PREV_SKIRT`` (``S``'s skirt).
+    xc, xs : float
+        ``x``: the previous sample relative to ``P``, in the ``(V, t)`` frame (view units;
+        read with ``PREV_POINT``).
+    sample_a, sample_b : float
+        ``S`` in the slice plane (view units; read for a skirt under perspective).
+    persp : bool
+        Perspective camera (a skirt runs along the view ray through ``S``; orthographic:
+        along ``+b``).
+    endpoint : bool
+        Falloff at the sample, ``F(|S - P|)``, instead of at the segment
+        (``MarchC.endpoint``).
+    fo : FalloffC
+        The falloff.
+    quad_depth : int
+        Bisections of the quadrature per piece (``2 ** quad_depth`` nodes); ``-1``: the
+        closed form.
+
+    Returns
+    -------
+    dI : float
+        The integral's increment: the raised interval's obscurance.
+    new_hc, new_hs : float
+        The new horizon, ``S``'s direction in the ``(V, t)`` frame.
+    wide : bool
+        The quadrature used more than one node (or the closed form).
+    measure : float
+        The interval's cosine-weighted measure ``G(theta_h) - G(theta_S)`` (``dI / measure``
+        is its mean falloff; the bent normal's moment, :func:`bent_moment`, uses it).
+    """
     pa, pb, va, vb, ta, tb, c, s = fr
     ln = math.sqrt(wv * wv + wt * wt)
     il = 1.0 / ln
@@ -420,12 +580,58 @@ def raise_interval(fr, hc, hs, sample_a, sample_b, wv, wt, kind, qa, qb, clip, e
 
     ``kind, (qa, qb)``: the previous sample; ``clip``: ``S`` stands for a proxy bin whose
     near-edge view ray is ``(ea, eb)`` (perspective: a direction; orthographic: ``ea`` is
-    its ``a``). See :func:`ssffao.reference.slices.raise_interval` for the model.
+    its ``a``). See :func:`ssffao.reference.one_receiver.raise_interval` (scalar) and
+    :func:`ssffao.reference.slices.horizon_update` (vectorised) for the model.
 
-    Returns ``(dI, new_hc, new_hs, wide, measure)``: the integral's increment, the new
-    horizon, whether the quadrature used more than one node, and the interval's
-    cosine-weighted measure (``dI / measure`` is its mean falloff; the bent normal's
-    moment, :func:`bent_moment`, uses it).
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame ``(pa, pb, va, vb, ta, tb, c, s)`` (module docstring;
+        ``P`` in view units).
+    hc, hs : float
+        The horizon ``u_h`` before the raise (unit vector in the ``(V, t)`` frame).
+    sample_a, sample_b : float
+        The sample ``S`` in the slice plane (view units).
+    wv, wt : float
+        ``w = S - P`` along ``V`` and ``t`` (view units); ``S`` raises the horizon (the
+        callers test it first).
+    kind : int
+        The previous sample's kind: ``PREV_NONE`` (falloff at ``|S - P|``), ``PREV_POINT``
+        (the segment ``Q S``) or ``PREV_SKIRT`` (``S``'s skirt).
+    qa, qb : float
+        The previous sample ``Q`` in the slice plane (view units; read with
+        ``PREV_POINT``).
+    clip : bool
+        ``S`` stands for a proxy bin (ours): ``Q`` is clipped to the bin's near-edge view
+        ray and the rays below the clipped start hit that ray (the wall).
+    ea, eb : float
+        With ``clip``, the near-edge view ray: perspective, its direction ``(a, b)`` (any
+        length; the far field passes the bin's first sample's ``(rho, kappa)``);
+        orthographic, ``ea`` is its ``a`` (view units) and ``eb`` is not read. Not read
+        without ``clip``.
+    persp : bool
+        Perspective camera (a skirt runs along the view ray through ``S``; orthographic:
+        along ``+b``).
+    endpoint : bool
+        Falloff at the sample, ``F(|S - P|)``, instead of at the segment
+        (``MarchC.endpoint``).
+    fo : FalloffC
+        The falloff.
+    quad_depth : int
+        Bisections of the quadrature per piece (``2 ** quad_depth`` nodes); ``-1``: the
+        closed form.
+
+    Returns
+    -------
+    dI : float
+        The integral's increment: the raised interval's obscurance.
+    new_hc, new_hs : float
+        The new horizon, ``S``'s direction in the ``(V, t)`` frame.
+    wide : bool
+        The quadrature used more than one node (or the closed form).
+    measure : float
+        The interval's cosine-weighted measure ``G(theta_h) - G(theta_S)`` (``dI / measure``
+        is its mean falloff; the bent normal's moment, :func:`bent_moment`, uses it).
     """
     pa, pb, va, vb, ta, tb, c, s = fr
     ln = math.sqrt(wv * wv + wt * wt)
