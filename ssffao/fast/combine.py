@@ -528,6 +528,7 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         oc = orientation_constants(gbuffer.camera, mc, alpha_k, grid)
         _line_order(oc.sa_k, oc.ca_k, rows, cols, oc.line0, oc.n_lines, order, line_of)
         mck = mc
+        px = px_keep = None      # the previous orientation's proxy, freed before the next
         if method == "ssffao":
             mck, m_range = proxy_ranges(cam, mc, oc, grid, gbuffer.depth, rows, cols, ds, nrm,
                                         line_of, settings.skip_sky)
@@ -552,8 +553,10 @@ def ambient_obscurance(gbuffer: GBuffer, settings: Settings | None = None, *,
         if progress is not None:
             progress(k + 1, n // 2)
     t0 = time.perf_counter()
-    a = rec.scatter(np.clip(total / np.pi, 0.0, 1.0), gbuffer)
-    a_far = rec.scatter(np.clip(far / np.pi, 0.0, 1.0), gbuffer)
+    # in place: the frame's peak memory is here, with every per-receiver array alive
+    del order, line_of, weights, px, px_keep
+    a = rec.scatter(np.clip(np.divide(total, np.pi, out=total), 0.0, 1.0, out=total), gbuffer)
+    a_far = rec.scatter(np.clip(np.divide(far, np.pi, out=far), 0.0, 1.0, out=far), gbuffer)
     sky = ~np.isfinite(gbuffer.depth[gbuffer.inner])
     bent_img = None
     if bent_normals:
