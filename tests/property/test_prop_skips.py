@@ -77,6 +77,27 @@ def test_skip_regression_constant_falloff_one_pixel_bins():
                           what=f"{method} fx={fx} skips on vs off")
 
 
+def test_skip_regression_narrow_anisotropic_field_of_view():
+    """The other case the robustness review found: a narrow field of view with
+    ``fx / fy = 1.6`` (and its inverse), ``B0 = 2``, a 15 px near field and a constant or
+    linear falloff. The reach bound once took the pixels per radian from ``min(fx, fy)``
+    where the larger focal length sets them, and the skip moved A by 0.026."""
+    h, w = 40, 48
+    y, x = np.mgrid[0:h, 0:w] / w
+    rng = np.random.default_rng(0)
+    depth = (5 + 0.8 * np.sin(7 * x) * np.cos(5 * y) + np.where(x > 0.5, 0.5, 0)
+             + 0.2 * rng.random((h, w)))
+    for ratio in (1.6, 1 / 1.6):
+        g = GBuffer(depth, PerspectiveCamera(800.0 * ratio, 800.0, w / 2, h / 2))
+        for falloff in ("constant", "linear"):
+            s = Settings(directions=8, b0=2, near_radius=15.0, falloff=falloff, radius=0.2)
+            on = ambient_obscurance(g, s)
+            off = ambient_obscurance(g, s.replace(**{k: False for k in SKIPS}))
+            assert on.obscurance.max() > 0.01
+            T.check_close(on.obscurance, off.obscurance, atol=TOL,
+                          what=f"fx/fy={ratio:.3g} {falloff}: skips on vs off")
+
+
 def test_skip_regression_last_bin_above_the_level_cap():
     """The reach skip's level cap once took the schedule's rule at the reach distance
     itself, but the march's last bin (the first at or beyond it) starts up to a bin later
