@@ -182,6 +182,31 @@ def test_normals_from_an_rgb_png(tmp_path):
     np.testing.assert_allclose(got[1:], n[1:], atol=1 / 255)
 
 
+def test_a_colour_pass_given_as_normals_is_refused(tmp_path):
+    """A colour pass (R, G, B of a render) read as normals has lengths 0 .. 1.7: refused
+    by name, not taken (it once gave a visibility of 0.51 instead of 0.69, silently); the
+    EXR channels read for the normals are named in a note; unit normals with a few
+    shortened ones at anti-aliased silhouettes pass."""
+    cam, d, n = _plane_scene()
+    rng = np.random.default_rng(4)
+    colour = rng.random(d.shape + (3,)).astype(np.float32)
+    np.save(tmp_path / "d.npy", d)
+    write_exr_channels(tmp_path / "beauty.exr", {c: colour[..., i] for i, c in
+                                                 enumerate("RGB")})
+    with pytest.raises(ValueError, match=r"not unit vectors \(lengths .*not a normal pass"):
+        sio.gbuffer_from_depth_image(tmp_path / "d.npy", camera=cam,
+                                     normals=tmp_path / "beauty.exr")
+    edge = n.copy()
+    edge[::5] *= 0.7                                  # a fifth of the pixels: silhouettes
+    write_exr_channels(tmp_path / "n.exr", {f"N.{c}": edge[..., i].astype(np.float32)
+                                            for i, c in enumerate("XYZ")})
+    notes = []
+    g = sio.gbuffer_from_depth_image(tmp_path / "d.npy", camera=cam,
+                                     normals=tmp_path / "n.exr", notes=notes)
+    assert g.normals is not None
+    assert any("normals from EXR channels N.X, N.Y, N.Z" in t for t in notes)
+
+
 def test_normals_that_do_not_match_the_depth(tmp_path):
     cam, d, n = _plane_scene()
     np.save(tmp_path / "d.npy", d)

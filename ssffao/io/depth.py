@@ -60,6 +60,11 @@ NORMAL_SPACES = ("view", "world")
 # share of non-sky pixels whose normal faces away from the camera beyond which a normal
 # pass cannot be view-space normals of this image (silhouettes give a few percent)
 _AWAY_LIMIT = 0.5
+# share of non-sky pixels whose normal is not a unit vector (off by more than
+# _LENGTH_TOL) beyond which a pass is not a normal pass (a colour pass read as normals:
+# lengths 0 .. 1.7; anti-aliased silhouettes and 8-bit codes stay far below it)
+_LENGTH_OFF_LIMIT = 0.25
+_LENGTH_TOL = 0.1
 
 _DEPTH_NAME = re.compile(r"(^|.*\.)depth\.[zv]$", re.IGNORECASE)
 
@@ -139,8 +144,9 @@ _NORMAL_TRIPLES = (("Normal.X", "Normal.Y", "Normal.Z"), ("N.X", "N.Y", "N.Z"),
                    ("X", "Y", "Z"), ("R", "G", "B"))
 
 
-def read_normals(path, *, channel: str | None = None) -> np.ndarray:
-    """A normal pass as float ``(H, W, 3)`` (rules in the module docstring)."""
+def read_normals(path, *, channel: str | None = None, notes: list | None = None) -> np.ndarray:
+    """A normal pass as float ``(H, W, 3)`` (rules in the module docstring); ``notes``
+    receives which EXR channels were read."""
     npath = os.fspath(path)
     e = ext(npath)
     if e == ".exr":
@@ -162,6 +168,9 @@ def read_normals(path, *, channel: str | None = None) -> np.ndarray:
                              "with channel= (--normals-channel, e.g. ViewLayer.Normal)")
         t = found[0]
         a = np.stack([chans[lower[c.lower()]] for c in t], -1)
+        if notes is not None:
+            notes.append(f"{npath}: normals from EXR channels "
+                         f"{', '.join(lower[c.lower()] for c in t)}")
     elif e == ".png":
         from .png import read_png
         codes, _, bits, colour = read_png(npath, what="normals PNG")
@@ -291,6 +300,18 @@ def _view_normals(normals, depth, camera, view_matrix, space, where):
         n = n @ view_matrix[:3, :3].T
     sky = ~np.isfinite(depth)
     n = np.where(sky[..., None], 0.0, n)
+    if (~sky).any():
+        with np.errstate(invalid="ignore", over="ignore"):
+            length = np.linalg.norm(n[~sky], axis=-1)
+        off = float(np.mean(~(np.abs(length - 1.0) <= _LENGTH_TOL)))
+        if off > _LENGTH_OFF_LIMIT:
+            finite = length[np.isfinite(length)]
+            span = (f"lengths {finite.min():.3g} .. {finite.max():.3g}, median "
+                    f"{np.median(finite):.3g}" if finite.size else "no finite lengths")
+            raise ValueError(f"{100 * off:.0f}% of the non-sky normals are not unit vectors "
+                             f"({span}): this is not a normal pass (a colour pass has lengths "
+                             "0 .. 1.7; pick the normal layer with --normals-channel / "
+                             "normals_channel=, or normalise the vectors first)")
     view = camera.view_dirs(*camera.pixel_grid(*depth.shape))
     facing = np.sum(n * view, axis=-1)
     away = float(np.mean(facing[~sky] < 0)) if (~sky).any() else 0.0
@@ -358,7 +379,7 @@ def gbuffer_from_depth_image(depth_path, camera_json_path=None, *, camera=None,
     n = None
     if normals is not None:
         if isinstance(normals, (str, os.PathLike)):
-            n = read_normals(normals, channel=normals_channel)
+            n = read_normals(normals, channel=normals_channel, notes=notes)
             where_n = f"normals {os.fspath(normals)}"
         else:
             n, where_n = np.asarray(normals), "normals"
