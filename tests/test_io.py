@@ -816,7 +816,10 @@ def test_truncated_file_raises_value_error(tmp_path, ext, reader, capfd):
         with pytest.raises(ValueError) as exc:
             reader(p)
         assert str(p) in str(exc.value)
-    capfd.readouterr()  # the OpenEXR C library reports on stderr as well
+    # nothing else reaches the terminal: the OpenEXR C library's own reports on file
+    # descriptor 2 (a dozen lines for one truncated file, which -q could not silence) are
+    # held back, and the last of them joins the error message
+    assert capfd.readouterr().err == ""
 
 
 def test_empty_file_raises_value_error(tmp_path):

@@ -18,6 +18,8 @@ from __future__ import annotations
 import contextlib
 import io as _io
 import os
+import sys
+import tempfile
 
 import numpy as np
 
@@ -46,15 +48,40 @@ def _openexr(path):
     return OpenEXR
 
 
+@contextlib.contextmanager
+def _held_stderr():
+    """Hold back what is written to file descriptor 2 meanwhile: OpenEXR's C library
+    reports a damaged file there, a line per attempt (a dozen for one truncated file,
+    which ``-q`` cannot silence), before the exception that becomes our one-line error.
+    Yields a list that receives the held lines."""
+    lines: list = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):        # no file descriptor 2: nothing to hold back
+        yield lines
+        return
+    with tempfile.TemporaryFile() as held:
+        os.dup2(held.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            held.seek(0)
+            lines += held.read(1 << 16).decode("utf-8", "replace").splitlines()
+
+
 def _open_exr(path, *, header_only=False):
     """``(header, channels or None)`` of the first part of an EXR file."""
     OpenEXR = _openexr(path)
     path = check_exists(path, "EXR file")
     # OpenEXR reports pixel-data failures with a print() on stdout (and the C library
-    # on stderr) and returns a File with no parts: capture the message, raise our own.
+    # on stderr) and returns a File with no parts: capture the messages, raise our own.
     captured = _io.StringIO()
+    held: list = []
     try:
-        with contextlib.redirect_stdout(captured):
+        with contextlib.redirect_stdout(captured), _held_stderr() as held:
             f = OpenEXR.File(path, separate_channels=True, header_only=header_only)
         with f:
             if len(f.parts) == 0:
@@ -64,8 +91,9 @@ def _open_exr(path, *, header_only=False):
             header = dict(part.header)
             channels = None if header_only else dict(part.channels)
     except Exception as exc:
-        raise ValueError(f"cannot read EXR file {path}: malformed or truncated file ({exc})") \
-            from None
+        said = held[-1].removeprefix(f"{path}: ").strip() if held else ""
+        raise ValueError(f"cannot read EXR file {path}: malformed or truncated file ({exc})"
+                         + (f"; OpenEXR: {said[:200]}" if said else "")) from None
     return header, channels
 
 
