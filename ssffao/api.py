@@ -87,6 +87,10 @@ class AOResult:
 
 def default_radius(gbuffer: GBuffer) -> float:
     """The automatic AO radius of a G-buffer (the module docstring's rule)."""
+    if not isinstance(gbuffer, GBuffer):
+        raise TypeError(f"default_radius takes a GBuffer, got {type(gbuffer).__name__} (for a "
+                        "depth array: ssffao.io.gbuffer_from_depth(depth, camera), or "
+                        "ambient_occlusion(depth, camera=...), which picks it itself)")
     if gbuffer.radius is not None:
         return float(gbuffer.radius)
     d = gbuffer.depth[np.isfinite(gbuffer.depth)]

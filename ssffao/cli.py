@@ -263,6 +263,9 @@ def _load_input(path, out: Output, *, camera=None, depth_channel=None, backgroun
         return load_gbuffer(spath)
     if not os.path.exists(spath):
         raise FileNotFoundError(f"input not found: {spath}")
+    if os.path.isdir(spath):
+        raise ValueError(f"{spath} is a folder: this command takes one G-buffer or depth "
+                         "image (`ssffao bake FOLDER --out DIR` takes a folder of them)")
     if camera is None:
         beside = os.path.join(os.path.dirname(os.path.abspath(spath)), "camera.json")
         if not os.path.isfile(beside):
@@ -608,7 +611,7 @@ def reference(gbuffer, out, camera, depth_channel, background, normals_path, nor
     kind = "object-space" if meshes else "screen-space"
     o.result(f"wrote {out}: {kind} reference, {rays} rays/pixel, {stats.rays:,} rays in "
              f"{stats.seconds:.1f} s ({stats.rays_per_second / 1e6:.2f} M rays/s on "
-             f"{stats.processes} processes)",
+             f"{stats.processes} process{'es' if stats.processes != 1 else ''})",
              {"out": out, "png": png, "kind": kind, "rays_per_pixel": rays,
               "rays": stats.rays, "seconds": stats.seconds, "processes": stats.processes,
               "radius": f.radius, "falloff": falloff})
@@ -655,8 +658,9 @@ def _check_bits(bits, paths):
 @output_options
 def compare(ao, ref, gbuffer, camera, background, depth_channel, channel, flip_y, include_sky,
             out, heatmap, max_e_a, quiet, no_progress, as_json):
-    """Compare AO against a reference REF; print one JSON line with e_A, e_5 (fractions),
-    bias, max and pixels."""
+    """Compare AO against a reference REF; print one JSON line with e_A (the mean absolute
+    difference), e_5 (the share of pixels within 0.05 of the reference: higher is
+    better), bias (the mean signed difference), max and pixels, all as fractions."""
     from .io import load_ao
     from .metrics import error_image, error_summary, save_error_heatmap, save_png
     o = _output(quiet, no_progress, as_json)

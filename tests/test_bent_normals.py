@@ -123,8 +123,9 @@ def test_saving_bent_normals(tmp_path):
     np.testing.assert_array_equal(np.load(tmp_path / "b.npy"), n.astype(np.float32))
     assert np.load(tmp_path / "b.npz")["bent_normals"].shape == (4, 5, 3)
     save_bent_normals(tmp_path / "b.png", n)
-    import imageio.v3 as iio
-    codes = iio.imread(tmp_path / "b.png")
+    from PIL import Image
+    with Image.open(tmp_path / "b.png") as im:
+        codes = np.array(im)
     assert codes.shape == (4, 5, 3) and codes.dtype == np.uint8
     assert tuple(codes[0, 0]) == (204, 25, 128) and tuple(codes[1, 1]) == (128, 128, 255)
     with pytest.raises(ValueError, match=r"\(H, W, 3\)"):
@@ -132,7 +133,7 @@ def test_saving_bent_normals(tmp_path):
     with pytest.raises(ValueError, match="non-finite"):
         save_bent_normals(tmp_path / "c.npy", n * np.nan)
     with pytest.raises(ValueError, match="unsupported image format"):
-        save_bent_normals(tmp_path / "c.tif", n)
+        save_bent_normals(tmp_path / "c.jpg", n)
 
 
 def test_ao_writes_bent_normals(tmp_path):
@@ -147,6 +148,6 @@ def test_ao_writes_bent_normals(tmp_path):
     want = compute_ao(g, directions=8, bent_normals=True).bent_normals
     np.testing.assert_allclose(b, want, atol=1e-6)
     r = runner.invoke(main, ["ao", str(tmp_path / "g.npz"), "--out", str(tmp_path / "a.npy"),
-                             "--bent-normals", str(tmp_path / "b.tif")])
+                             "--bent-normals", str(tmp_path / "b.jpg")])
     assert r.exit_code != 0 and "--bent-normals" in r.output
     assert not math.isnan(float(b[~np.isnan(b)].sum()))

@@ -498,3 +498,24 @@ def test_png_into_an_unwritable_folder_is_refused_before_computing(frame, tmp_pa
     assert r.exit_code == 1
     assert "not writable" in r.stderr and str(ro) in r.stderr and "Traceback" not in r.output
     assert not (tmp_path / "a.npy").exists() and list(ro.iterdir()) == []
+
+
+def test_first_hour_messages(frame, tmp_path):
+    """What a new user's first hour tripped on: a folder given to `ao` is named as a
+    folder (not "a depth image without a camera"); compare's help says what e_5 is; the
+    reference's summary counts one process in the singular; a mesh orbit without a
+    target names the options; the API's default_radius says what it takes."""
+    r = invoke("ao", frame["dir"], "--out", tmp_path / "a.npy")
+    assert r.exit_code == 1 and "is a folder" in r.stderr and "ssffao bake" in r.stderr
+    r = invoke("compare", "--help")
+    assert "e_5 (the share of pixels within 0.05" in " ".join(r.output.split())
+    r = invoke("reference", frame["gbuffer"], "--rays", "4", "--processes", "1", "--out",
+               tmp_path / "r.npy")
+    assert r.exit_code == 0, r.output
+    assert "on 1 process)" in r.output
+    import trimesh
+    trimesh.creation.box().export(tmp_path / "box.stl")
+    r = invoke("bake", tmp_path / "box.stl", "--orbit-frames", "2", "--out", tmp_path / "b")
+    assert r.exit_code != 0 and "--target X,Y,Z" in r.output and "--orbit-radius" in r.output
+    with pytest.raises(TypeError, match="default_radius takes a GBuffer"):
+        ssffao.default_radius(np.ones((4, 4)))

@@ -81,9 +81,13 @@ def orbit_cameras(orbit: dict, *, defaults: dict | None = None) -> list[dict]:
     o = {"height": 0.0, "vfov_deg": DEFAULT_VFOV, "start_deg": 0.0, "up": DEFAULT_UP}
     o.update({k: v for k, v in (defaults or {}).items() if k in ORBIT_FIELDS})
     o.update(given)
-    for key in ("frames", "target", "radius"):
-        if key not in o:
-            raise ValueError(f"orbit: missing {key!r}")
+    flags = {"frames": "--orbit-frames N", "target": "--target X,Y,Z",
+             "radius": "--orbit-radius R"}
+    missing = [k for k in ("frames", "target", "radius") if k not in o]
+    if missing:
+        raise ValueError(f"orbit: missing {', '.join(map(repr, missing))} (on the command "
+                         f"line {', '.join(flags[k] for k in missing)}; only a scene:NAME or "
+                         "shared:NAME orbit has defaults for the target and radius)")
     o = _checked(o, ORBIT_FIELDS, "orbit")
     n, target, radius, height = o["frames"], o["target"], o["radius"], o["height"]
     vfov, start, up = o["vfov_deg"], o["start_deg"], o["up"]

@@ -257,7 +257,8 @@ def read_npz(path, key=None, prefer=("depth", "ao")) -> np.ndarray:
                 if len(names) != 1:
                     raise ValueError(f"cannot read {path}: .npz holds {len(names)} arrays "
                                      f"({', '.join(names) or 'none'}) and none is named "
-                                     f"{' or '.join(map(repr, prefer))}; pass key=")
+                                     f"{' or '.join(map(repr, prefer))}; in Python pass key=, or store one "
+                                     "array per file")
                 name = names[0]
         a = npz_member(z, name, path)
     return check_read_array(a, path, "image")

@@ -324,10 +324,10 @@ def _decode_depth(path, codes, text, bits, colour, encoding=None, near=None, far
                 missing.append(f"ssffao:{k}")
     if missing:
         raise ValueError(f"cannot read depth PNG {spath}: it does not store its depth encoding "
-                         f"(missing text chunks {', '.join(missing)}); pass encoding=, near=, "
-                         "far= explicitly, or, for integer depth such as a Kinect's or a "
-                         "RealSense's millimetres, give the camera JSON \"depth_scale\": "
-                         "0.001 (and \"background\": 0 for its holes)")
+                         f"(missing text chunks {', '.join(missing)}); for integer depth such "
+                         "as a Kinect's or a RealSense's millimetres, give the camera JSON "
+                         "\"depth_scale\": 0.001 (and \"background\": 0 for its holes); in "
+                         "Python, read_depth_png also takes encoding=, near=, far=")
     near_v, far_v = _check_near_far(given["encoding"], given["near"], given["far"],
                                     f"cannot read depth PNG {spath}")
     c = codes.astype(np.float64)
