@@ -23,8 +23,9 @@ from ``ssffao.reference``         used here for
 ``receivers.receivers``
 ``slices.bent_normal``            the bent normal from the summed moments (once per frame)
 ``combine.ObscuranceResult``      the result record both paths return
-``slices.CLIP_EPS`` ... ,         the constants of the horizon model, defined with their
-``slices.PREV_*``                 reasons beside the reference's code
+``slices.PREV_*``                 the previous sample's kinds, defined beside the reference's
+                                  horizon model (the tolerances, ``CLIP_EPS`` ..., come from
+                                  :mod:`ssffao.constants`, as the reference's do)
 ================================  ===========================================================
 
 Everything a kernel runs per receiver, per sample or per sweep-line step is this

@@ -191,7 +191,32 @@ def _near(mc, fo, sh, dirc, rows, cols, order, lo, st, counters):
 
 @numba.njit(**JIT)
 def _far(mc, fo, px, dirc, persp, st, oc, counters):
-    """Phase 3 (ours): the far field from the near field's state."""
+    """Phase 3 (ours): the far field from the near field's state.
+
+    Parameters
+    ----------
+    mc : MarchC
+        The march settings (``reach``, window scale, ``B0``, near radius, levels, ratio,
+        split, falloff distance, quadrature, ``bent``).
+    fo : FalloffC
+        The falloff.
+    px : ProxyC
+        The packed proxy of the orientation (:func:`~ssffao.fast.proxy.build_packed`).
+    dirc : DirC
+        The half-direction (sense ``sigma``, ``|T|``, ...).
+    persp : bool
+        Perspective camera (``CameraC.persp``).
+    st : (m,) STATE
+        The block's state after the near field (in place: ``far``, and ``bv, bt`` added to;
+        receivers with ``done`` are skipped).
+    oc : OrientC
+        The sweep orientation (its grid's extent, ``c_i``, ``slope`` and the lines' ``q``,
+        for the reach skip's :func:`~ssffao.fast.skips.window_reach`; read only with a
+        finite ``mc.reach``).
+    counters : (len(_STATS),) int64
+        The block's work counters (in place: far samples, raises and wide raises, marches
+        stopped by the reach skip, split tests run and skipped).
+    """
     for j in range(st.shape[0]):
         e = st[j]
         if e.done:

@@ -29,7 +29,36 @@ __all__ = ["far_march"]
 def _bin_sums(px, mc, lv, bi, sigma, s_p, line):
     """Window sums ``(sum a, sum b, n)`` of the bin of level ``lv`` at boundary index
     ``bi`` (:func:`ssffao.reference.farfield.bin_samples`): the window of the bin centre's
-    distance ``ahead + B_l / 2``."""
+    distance ``ahead + B_l / 2``.
+
+    Parameters
+    ----------
+    px : ProxyC
+        The packed proxy of the orientation (:func:`~ssffao.fast.proxy.build_packed`).
+    mc : MarchC
+        The march settings (``B0``, ``hw_scale``).
+    lv : int
+        The bin's LOD level (bins of ``B_l = B0 2^lv`` steps).
+    bi : int
+        The bin's near boundary, in bins of level ``lv``: ``x = bi B_l`` (steps); the bin is
+        absolute bin ``bi`` (``sigma = +1``) or ``bi - 1`` (``sigma = -1``).
+    sigma : int
+        The sense of the march: ``+1`` along the orientation's screen direction, ``-1``
+        against it (``DirC.sigma``).
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+    line : int
+        The receiver's sweep line (0-based in the grid), the window's centre line.
+
+    Returns
+    -------
+    sum_a, sum_b : float
+        Sums of the window lines' end points ``(a, b)`` (view units; ``a`` not mirrored for
+        ``sigma = -1``: the caller negates it).
+    n : int
+        Lines in the (shrunk) window, ``2 h' + 1`` (:func:`~ssffao.fast.proxy.sector_sums`);
+        0: no data (or the bin is outside the level).
+    """
     size = mc.b0 << lv
     ahead = sigma * (bi * size - s_p)
     return sector_sums(px.data, load_i64(px.off, lv), load_i64(px.nb, lv), px.n_lines, line,
@@ -42,7 +71,32 @@ def _splits(px, mc, lv, bi, sigma, s_p, line):
     """Whether the bin of level ``lv`` at boundary index ``bi`` is sampled as its two
     halves (:func:`ssffao.reference.farfield.split_bins`): both halves, bins of level
     ``lv - 1`` at boundary indices ``2 bi`` and ``2 bi + sigma``, have data in their own
-    sector windows and their mean depths ``b`` differ by more than ``mc.split`` times."""
+    sector windows and their mean depths ``b`` differ by more than ``mc.split`` times.
+
+    Parameters
+    ----------
+    px : ProxyC
+        The packed proxy of the orientation (:func:`~ssffao.fast.proxy.build_packed`).
+    mc : MarchC
+        The march settings (``B0``, ``hw_scale``, ``split``).
+    lv : int
+        The bin's LOD level (``>= 1``; bins of ``B0 2^lv`` steps).
+    bi : int
+        The bin's near boundary, in bins of level ``lv`` (steps ``bi B0 2^lv``; as in
+        :func:`_bin_sums`).
+    sigma : int
+        The sense of the march, ``+1`` or ``-1`` (``DirC.sigma``).
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+    line : int
+        The receiver's sweep line (0-based in the grid).
+
+    Returns
+    -------
+    bool
+        The bin is split: both halves' windows have data and
+        ``max(d_0, d_1) > mc.split min(d_0, d_1)`` for their mean ``b`` (view units).
+    """
     _, b0s, n0 = _bin_sums(px, mc, lv - 1, 2 * bi, sigma, s_p, line)
     if n0 == 0:
         return False

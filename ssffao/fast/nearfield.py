@@ -35,7 +35,34 @@ __all__ = ["near_march"]
 @numba.njit(**JIT)
 def _test_coefficients(fr, hc, hs, rho0, tlen, kappa):
     """``(C_0, C_1, K)`` of the raise test for the horizon direction ``(hc, hs)`` (any
-    length: the test is homogeneous in it)."""
+    length: the test is homogeneous in it).
+
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame ``(pa, pb, va, vb, ta, tb, c, s)`` (module docstring of
+        :mod:`ssffao.fast.slices`; ``P`` in view units); ``c, s`` are not read.
+    hc, hs : float
+        The horizon's direction in the ``(V, t)`` frame, any length (the unit horizon, or
+        ``q_S (S - P)`` of the sample that raised it).
+    rho0 : float
+        ``rho`` of the receiver's in-plane ray (per unit depth; :func:`near_march` uses the
+        coefficients under perspective only).
+    tlen : float
+        ``|T|``, the change of ``rho`` per pixel along the half-direction.
+    kappa : float
+        ``kappa`` of the receiver's in-plane ray (:func:`~ssffao.fast.slices.receiver_frame`).
+
+    Returns
+    -------
+    c0 : float
+        ``C_0 = (rho0, kappa) . g``, ``g = hs V - hc t`` (scales with ``(hc, hs)``).
+    c1 : float
+        ``C_1 = |T| g_a``: the change of ``C_0`` per pixel of sample distance ``t``.
+    k : float
+        ``K = P . g`` (view units times the scale of ``(hc, hs)``); a sample at ``t`` pixels
+        with sheet value ``q_S`` passes the test's second part iff ``C_0 + t C_1 > q_S K``.
+    """
     pa, pb, va, vb, ta, tb, c, s = fr
     ga, gb = hs * va - hc * ta, hs * vb - hc * tb
     return rho0 * ga + kappa * gb, tlen * ga, pa * ga + pb * gb

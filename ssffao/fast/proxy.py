@@ -50,7 +50,28 @@ ProxyC = namedtuple("ProxyC", [
 def line_ray(cam, thx, thy, ca, sa, li):
     """The in-plane ray of sweep line ``li`` (its centre coordinate across, ``l + 1/2``):
     ``(rho at s = 0, kappa)``; at along-coordinate ``s`` the ray is
-    ``(rho_0 + s |T|, kappa)`` (``kappa`` is constant along a line)."""
+    ``(rho_0 + s |T|, kappa)`` (``kappa`` is constant along a line).
+
+    Parameters
+    ----------
+    cam : CameraC
+        The camera (:func:`~ssffao.fast.constants.camera_constants`).
+    thx, thy : float
+        The orientation's unit in-plane axis ``T^`` (view-space x, y;
+        :func:`~ssffao.fast.slices.t_axis_jit`).
+    ca, sa : float
+        ``cos``, ``sin`` of the orientation's screen angle ``alpha``.
+    li : float
+        The line's centre coordinate across (pixels along ``e_perp``; ``line0 + i + 1/2``
+        for row ``i`` of the grid).
+
+    Returns
+    -------
+    rho0 : float
+        ``rho`` of the line's point ``s = 0`` (per unit depth; orthographic: view units).
+    kappa : float
+        ``sqrt(1 + q^2)``, ``q = T^ x r`` of the line (orthographic: 1).
+    """
     rx, ry = ray_xy(cam, -li * sa, li * ca)
     rho = rx * thx + ry * thy
     if not cam.persp:
@@ -221,7 +242,29 @@ def _build_lines(sh, cam, alpha, line0, m0, m_end, b0, views, tilt, m_lo, m_hi, 
 def _running_sums(points, valid, level_off, level_nb, data_off, data):
     """Row ``data_off[l] + i * nb[l] + k`` of ``data`` = ``(sum a, sum b, count)``
     over lines ``< i`` of bin ``k`` of level ``l``, and in its last column the largest half-width
-    ``h`` for which lines ``i - h .. i + h`` all have data (``-1``: line ``i`` has none)."""
+    ``h`` for which lines ``i - h .. i + h`` all have data (``-1``: line ``i`` has none).
+
+    One ``prange`` iteration per bin column (a bin of one level, over all lines).
+
+    Parameters
+    ----------
+    points : (n_lines, n_cols, 2) float64
+        The bins' end points ``(a, b)`` of every level (view units; :func:`_build_lines`),
+        ``n_cols = sum(level_nb)``; read where ``valid``.
+    valid : (n_lines, n_cols) bool
+        Whether a bin has data.
+    level_off : (L,) int64
+        First column of each level's bins in a line's row of ``points``.
+    level_nb : (L,) int64
+        Bins per line of each level (``nb[l]``).
+    data_off : (L,) int64
+        First row of each level in ``data`` (``ProxyC.off``); level ``l`` has
+        ``(n_lines + 1) level_nb[l]`` rows.
+    data : (n_rows, 4) float64
+        Out: ``(sum a, sum b, count, h)`` per row (sums in view units, ``count`` and ``h``
+        in lines, stored as float64), ``n_rows = sum((n_lines + 1) level_nb)``; the last
+        row of a bin (``i = n_lines``) has ``h = -1``.
+    """
     n_lines = points.shape[0]
     total = points.shape[1]
     for col in numba.prange(total):
@@ -461,7 +504,35 @@ def sector_sums(data, base, nb, nl, line, k, h):
 
     The shrink is exact and O(1): the largest half-width with data on every line is
     stored per line (column 3), and ``h' = min(h, that)`` is what the reference's search
-    finds (a window with data everywhere stays so when it shrinks)."""
+    finds (a window with data everywhere stays so when it shrinks).
+
+    Parameters
+    ----------
+    data : int
+        Address of the running sums, ``(n_rows, 4)`` float64 rows ``(sum a, sum b, count,
+        h_full)`` (``ProxyC.data``; :func:`_running_sums`, :mod:`ssffao.fast.memory`).
+    base : int
+        Row of ``data`` where the level's rows start (``ProxyC.off[l]``).
+    nb : int
+        Bins per line of the level (``ProxyC.nb[l]``).
+    nl : int
+        Sweep lines of the grid (``ProxyC.n_lines``).
+    line : int
+        The window's centre line (0-based in the grid).
+    k : int
+        The bin's index within the level (absolute index minus ``ProxyC.k0[l]``).
+    h : int
+        The window's half-width before the shrink (lines;
+        :func:`~ssffao.fast.schedule.half_width`).
+
+    Returns
+    -------
+    sum_a, sum_b : float
+        Sums of the end points ``(a, b)`` over the window's lines (view units).
+    n : int
+        Lines summed, ``2 h' + 1``; 0 where ``line`` is outside the grid, ``k`` outside the
+        level or line ``line`` has no data (then both sums are 0).
+    """
     if line < 0 or line >= nl or k < 0 or k >= nb:
         return 0.0, 0.0, 0
     row = base + line * nb + k

@@ -34,7 +34,29 @@ def half_width(r, hw_scale):
 @numba.njit(**IR_INLINE)
 def _rises(nxt, ratio, x, sigma, s_p):
     """The schedule's rule (:class:`ssffao.reference.schedule.FarSchedule`): at boundary
-    ``x`` the level may rise to bins of ``nxt`` steps."""
+    ``x`` the level may rise to bins of ``nxt`` steps.
+
+    Parameters
+    ----------
+    nxt : int
+        Bin length of the next level (steps, ``B0 2^(l+1)``).
+    ratio : float
+        ``MarchC.ratio`` (``far_spacing 2 pi / N``): a bin of ``B`` steps is taken once
+        ``B <= ratio r``.
+    x : int or float
+        The boundary (steps; :func:`level_run` passes boundaries of the next level,
+        :func:`~ssffao.fast.skips.level_cap` a distance ahead with ``s_p = 0``).
+    sigma : int
+        The sense of the march, ``+1`` or ``-1`` (``DirC.sigma``).
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+
+    Returns
+    -------
+    bool
+        The next level's bin ``[x, x + sigma nxt)`` is no wider than ``ratio`` times its
+        centre's distance from ``s_p`` (:func:`ssffao.reference.schedule.level_rises`).
+    """
     return not (nxt > ratio * abs(x + sigma * nxt / 2.0 - s_p))
 
 
@@ -44,7 +66,27 @@ def level_run(idx, size, sigma, s_p, ratio):
     before the level rises: the first ``j >= 0`` with ``idx + sigma j`` even (a boundary of
     the next level) where the rule holds. The rule is monotone in the distance ahead:
     ``j`` comes from the threshold distance, and the rule itself is evaluated only when a
-    boundary lies within rounding of the threshold."""
+    boundary lies within rounding of the threshold.
+
+    Parameters
+    ----------
+    idx : int
+        The current boundary in bins of this level: ``x = idx * size`` (steps).
+    size : int
+        Bin length of this level (steps, ``B0 2^l``).
+    sigma : int
+        The sense of the march, ``+1`` or ``-1`` (``DirC.sigma``).
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+    ratio : float
+        ``MarchC.ratio`` (``far_spacing 2 pi / N``), the rule's ratio (:func:`_rises`).
+
+    Returns
+    -------
+    j : int
+        Bins of this level to take from ``idx`` before the level rises (``>= 0``;
+        ``idx + sigma j`` is even).
+    """
     nxt = size << 1
     if not ratio < 2.0:
         j = 0

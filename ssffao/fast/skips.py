@@ -52,7 +52,24 @@ def _needed_tan(pa, pb, rho0, kappa, reach):
     """``tan(phi_P + gamma)`` with ``tan phi_P = rho0 / kappa`` (the receiver's in-plane
     ray) and ``sin gamma = reach / |P|``: a view ray at an in-plane angle at least this
     passes at least ``reach`` from ``P``. ``inf`` when no such ray exists in front of the
-    camera (``reach >= |P|`` or ``phi_P + gamma >= pi / 2``)."""
+    camera (``reach >= |P|`` or ``phi_P + gamma >= pi / 2``).
+
+    Parameters
+    ----------
+    pa, pb : float
+        The receiver ``P`` in its slice plane (view units).
+    rho0, kappa : float
+        The receiver's in-plane ray (perspective, per unit depth): ``tan phi_P = rho0 /
+        kappa``.
+    reach : float
+        The falloff's support (view units; ``MarchC.reach``).
+
+    Returns
+    -------
+    float
+        ``tan(phi_P + gamma)``, compared with a view ray's ``rho / kappa``; ``inf``: no such
+        ray.
+    """
     p2 = pa * pa + pb * pb
     r2 = reach * reach
     if not r2 < p2:
@@ -68,7 +85,29 @@ def _needed_tan(pa, pb, rho0, kappa, reach):
 @numba.njit(**JIT)
 def reach_own(fr, rho0, kappa, tlen, persp, reach):
     """Distance (pixels) along the receiver's own line from which every view ray is out
-    of ``reach`` (``inf``: none, or the skip is off)."""
+    of ``reach`` (``inf``: none, or the skip is off).
+
+    Parameters
+    ----------
+    fr : tuple of 8 float
+        The receiver's slice frame (:func:`~ssffao.fast.slices.receiver_frame`); only
+        ``P = (pa, pb)`` is read (view units).
+    rho0, kappa : float
+        The receiver's in-plane ray (per unit depth; orthographic: ``rho`` in view units,
+        ``kappa = 1``).
+    tlen : float
+        ``|T|``, the change of ``rho`` per pixel along the half-direction (``DirC.tlen``).
+    persp : bool
+        Perspective camera.
+    reach : float
+        The falloff's support (view units; ``MarchC.reach``, ``inf``: the skip is off).
+
+    Returns
+    -------
+    t_reach : float
+        The distance (pixels from the receiver along its line, ``>= 0``); ``inf``: none, or
+        the skip is off.
+    """
     if not reach < math.inf:
         return math.inf
     pa, pb = fr[0], fr[1]
@@ -324,7 +363,26 @@ def _receiver_reach(cam, oc, rows, cols, ds, nrm, hw_scale, b0, reach, line_of, 
 @numba.njit(**JIT)
 def kappa_range(q_first, q_step, l0, l1, n_lines):
     """``(kmin, kmax)`` of ``kappa = sqrt(1 + q^2)`` over lines ``l0 .. l1`` (clipped to
-    the grid), with ``q`` linear in the line index: ``q_first + l q_step``."""
+    the grid), with ``q`` linear in the line index: ``q_first + l q_step``.
+
+    Parameters
+    ----------
+    q_first : float
+        ``q`` of line 0 of the grid (``OrientC.q_first``; 0 for orthographic).
+    q_step : float
+        The change of ``q`` per line (``OrientC.q_step``; 0 for orthographic).
+    l0, l1 : int
+        The first and the last line (0-based in the grid, inclusive; clipped to
+        ``0 .. n_lines - 1``).
+    n_lines : int
+        Sweep lines of the grid (``OrientC.n_lines``).
+
+    Returns
+    -------
+    kmin, kmax : float
+        The least and the largest ``kappa`` over those lines (``kmin = 1`` where ``q`` at
+        ``l0`` and at ``l1`` differ in sign or one of them is 0).
+    """
     l0 = max(l0, 0)
     l1 = min(l1, n_lines - 1)
     qa = q_first + l0 * q_step

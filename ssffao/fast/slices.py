@@ -177,7 +177,26 @@ def _angle(sin_p, cos_p):
 @numba.njit(**INLINE)
 def _measure(c, s, uac, uas, ubc, ubs, w):
     """``G(theta_b) - G(theta_a)`` from the unit vectors ``u_a``, ``u_b`` and the angle
-    ``w`` between them: the integral of ``g`` over the piece (no trigonometry)."""
+    ``w`` between them: the integral of ``g`` over the piece (no trigonometry).
+
+    Parameters
+    ----------
+    c, s : float
+        The normal's components ``c = n . V``, ``s = n . t``.
+    uac, uas : float
+        ``u_a = (cos theta_a, sin theta_a)``, the piece's first direction (unit vector in
+        the ``(V, t)`` frame).
+    ubc, ubs : float
+        ``u_b = (cos theta_b, sin theta_b)``, its last direction.
+    w : float
+        The angle ``theta_b - theta_a`` from ``u_a`` to ``u_b`` (radians).
+
+    Returns
+    -------
+    float
+        ``G(theta_b) - G(theta_a)``, ``G(theta) = c sin^2(theta) / 2 + s (theta / 2 -
+        sin(2 theta) / 4)``: the piece's cosine-weighted measure (``F = 1``).
+    """
     return c / 2 * (ubs * ubs - uas * uas) + s / 2 * w - s / 2 * (ubs * ubc - uas * uac)
 
 
@@ -199,7 +218,28 @@ def falloff_value(fo, d):
 @numba.njit(**INLINE)
 def _falloff_at(fo, inv_r, num, den, nn):
     """``F(D)`` at the distance ``D = |num| sqrt(nn) / |den|`` (the rational falloff without
-    forming ``D``: ``den^2 / (den^2 + (num / R)^2 nn)``)."""
+    forming ``D``: ``den^2 / (den^2 + (num / R)^2 nn)``).
+
+    Parameters
+    ----------
+    fo : FalloffC
+        The falloff.
+    inv_r : float
+        ``1 / fo.radius`` (per view unit); read by the rational falloff only.
+    num : float
+        The distance's numerator, ``x x e`` at the callers (the occluder's start ``x``
+        relative to ``P`` crossed with its direction ``e``, ``(V, t)`` frame).
+    den : float
+        The distance's denominator, ``omega x e`` at the callers (the node's direction
+        ``omega`` crossed with ``e``); not 0.
+    nn : float
+        ``|omega|^2``, the squared length of the node's direction (1: a unit vector).
+
+    Returns
+    -------
+    float
+        ``F(D)``, ``D = |num| sqrt(nn) / |den|`` (view units).
+    """
     if fo.code == RATIONAL:
         k = num * inv_r
         d2 = den * den
@@ -462,7 +502,26 @@ def bent_moment(c, s, hc, hs, new_hc, new_hs):
     """``G(theta_h) - G(theta_S)`` of the bent normal's moment over a raised interval, from
     the unit vectors of the old horizon ``(hc, hs)`` and the new ``(new_hc, new_hs)``:
     :func:`ssffao.reference.slices.bent_moment`, ``G_c = (s sin^3 - c cos^3) / 3``,
-    ``G_s = c sin^3 / 3 + s (cos^3 / 3 - cos)``."""
+    ``G_s = c sin^3 / 3 + s (cos^3 / 3 - cos)``.
+
+    Parameters
+    ----------
+    c, s : float
+        The normal's components ``c = n . V``, ``s = n . t``.
+    hc, hs : float
+        The old horizon ``u_h = (cos theta_h, sin theta_h)`` (unit vector in the ``(V, t)``
+        frame), the interval's upper end (:func:`~ssffao.fast.combine._add_bent`: the
+        tangent direction ``u_n``).
+    new_hc, new_hs : float
+        The new horizon ``u_S``, the interval's lower end (``_add_bent``: ``(1, 0)``, ``V``).
+
+    Returns
+    -------
+    gc : float
+        ``G_c(theta_h) - G_c(theta_S)``: the moment's component along ``V``.
+    gs : float
+        ``G_s(theta_h) - G_s(theta_S)``: the moment's component along ``t``.
+    """
     h3c, h3s = hc * hc * hc, hs * hs * hs
     n3c, n3s = new_hc * new_hc * new_hc, new_hs * new_hs * new_hs
     gc = ((s * h3s - c * h3c) - (s * n3s - c * n3c)) / 3.0
@@ -729,7 +788,22 @@ def raise_interval(fr, hc, hs, sample_a, sample_b, wv, wt, kind, qa, qb, clip, e
 @numba.njit(**PARALLEL)
 def _slice_weights(cam, us, vs, n, k, out):
     """``out[i]`` = the azimuthal width ``W_k`` of half-slice ``k`` (equal to ``W_{k+K}``)
-    at screen point ``(us[i], vs[i])``."""
+    at screen point ``(us[i], vs[i])``.
+
+    Parameters
+    ----------
+    cam : CameraC
+        The camera (:func:`~ssffao.fast.constants.camera_constants`).
+    us, vs : (m,) float64
+        The screen points (pixels; the receivers' pixel centres at the callers).
+    n : int
+        ``N``, the number of half-directions.
+    k : int
+        The half-slice (``0 <= k < N/2`` at the callers): its edges are at screen angles
+        ``2 pi k / N -+ pi / N`` (radians).
+    out : (m,) float64
+        Out: ``W_k`` of each point (radians).
+    """
     a0 = 2 * math.pi * k / n - math.pi / n
     a1 = a0 + 2 * math.pi / n
     t0x, t0y, _ = t_axis_jit(cam, a0)
