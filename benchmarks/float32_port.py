@@ -23,7 +23,7 @@ script checks first.
 Per procedural scene (rendered at the size given, 10% guard band, its own radius;
 N = 16, default settings otherwise) it runs a random sample of the inner receivers in
 both precisions, and every receiver of the golden cases (``ssffao vectors``, their own
-settings) but the two-view one; it reports the largest, the 99.9th and 99th percentile
+settings); it reports the largest, the 99.9th and 99th percentile
 and the mean of ``|A_32 - A_64|`` per pixel, the mean difference (a bias), the share of
 pixels beyond 1e-4, and the far field's largest difference.
 """
@@ -134,12 +134,10 @@ def scene_rows(count, rng):
 
 
 def golden_rows():
-    """Every receiver of the golden cases that the scalar reference runs (one view)."""
+    """Every receiver of every golden case."""
     from ssffao.porting import golden
     for name in golden.CASES:
         g, s = golden.case_inputs(name)
-        if s.views != 1:
-            continue
         yield measure(f"golden `{name}`", g, s, _receivers(g, None, None))
 
 
@@ -155,8 +153,7 @@ def section(quick=False) -> str:
            "proxy's running sums float64), against itself in float64. Procedural scenes: "
            "a random sample of inner receivers, N = 16, default settings, each scene's own "
            "radius, 10% guard band; golden cases (`ssffao vectors`): every receiver, the "
-           "case's own settings (the two-view case is left out: the scalar reference "
-           "runs one view).", "",
+           "case's own settings.", "",
            "| input | receivers | mean A | max abs dA | 99.9% | 99% | mean abs dA "
            "| mean dA | share above 1e-4 | far field: max |",
            "|---|---|---|---|---|---|---|---|---|---|"]
