@@ -173,7 +173,9 @@ class Falloff:
 
     def _nodes(self, t):
         if math.isinf(self.support):
-            with np.errstate(divide="ignore"):
+            # at t = 1 the quotient overflows (or divides by the floor) for a large radius:
+            # that node is inf whatever it gives
+            with np.errstate(divide="ignore", over="ignore"):
                 return np.where(t < 1, self.radius * t / np.maximum(1 - t, DIVISION_FLOOR), np.inf)
         return t * self.support
 

@@ -88,3 +88,13 @@ def test_scaled_falloff_is_scale_invariant():
     np.testing.assert_allclose(g(10 * d), f(d))
     u = Falloff.from_function(lambda d: 1 / (1 + d), 1.0)
     np.testing.assert_allclose(u.scaled(3.0)(3 * d), u(d))
+
+
+def test_a_user_falloff_of_a_huge_radius_tabulates_without_a_warning():
+    """The table's last node (t = 1) is inf; for a radius of 1e160 its quotient overflowed
+    and NumPy warned on every such falloff (the node is inf either way)."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        f = Falloff.from_function(lambda d: 1.0 / (1.0 + (d / 1e160) ** 2), 1e160)
+    assert np.isfinite(f.table).all() and f.table[0] == 1.0
