@@ -289,7 +289,7 @@ GROUND_OFFSET = 1e-4
 AO_ATOL = 1e-9
 
 #: A float32 port against the reference, the mean of the per-pixel ``|A_port - A|``: most
-#: pixels of a float32 port agree to a few float32 roundings, a few per cent differ where
+#: pixels of a float32 port agree to a few float32 roundings, up to a tenth differ where
 #: a decision (a window's half-width, a bin's level, a raise one rounding from a tie)
 #: flips, so a port is held to the mean and a bound on its worst pixel rather than to a
 #: per-pixel tolerance. Set with a margin over what a float32 translation of the scalar

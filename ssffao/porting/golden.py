@@ -56,7 +56,7 @@ Tolerances (``manifest.json``, per array): receivers, grid, valid flags and coun
 frames and weights ``1e-12``; proxy points, supports, sums and far-field sample points
 ``1e-10`` absolute plus ``1e-10`` relative; integrals and AO ``1e-9``
 (``GOLDEN_FRAME_ATOL``, ``GOLDEN_PROXY_TOL``, ``AO_ATOL`` of :mod:`ssffao.constants`).
-They are for a float64 port. A float32 port differs at a few per cent of the pixels
+They are for a float64 port. A float32 port differs at up to a tenth of the pixels
 where a decision one rounding from a tie flips, so its intermediate arrays cannot be
 held to any per-entry tolerance; compare its ``ao`` with
 :func:`ssffao.testing.check_close_float32` (the mean difference and the worst pixel,
@@ -583,7 +583,7 @@ def check_arrays(case: str, arrays: dict, *, data_dir=None, expected=None,
     array agrees). Arrays not provided are skipped; ``ao`` is required; unknown names are
     reported. ``expected`` overrides the stored arrays (for tests). ``float32``: a
     float32 port, whose intermediate arrays no per-entry tolerance holds (a decision one
-    rounding from a tie flips at a few per cent of its pixels): only ``ao_far`` and
+    rounding from a tie flips at up to a tenth of its pixels): only ``ao_far`` and
     ``ao`` are compared, by :func:`ssffao.testing.check_close_float32`."""
     exp = expected if expected is not None else load(case, data_dir)
     problems = []

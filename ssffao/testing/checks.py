@@ -53,7 +53,7 @@ def check_close_float32(actual, expected, *, mean_abs=FLOAT32_AO_MEAN_ABS,
     """Assert that a float32 port's AO ``actual`` is as close to the reference's
     ``expected`` as float32 allows: the mean of ``|actual - expected|`` over the pixels at
     most ``mean_abs`` and every pixel within ``worst``. Most pixels of a float32 port
-    agree to a few roundings; a few per cent differ by up to about 1e-2 where a decision
+    agree to a few roundings; up to a tenth differ, by up to about 1e-2, where a decision
     one rounding from a tie flips (docs/ALGORITHM.md, "Precision", measured the
     defaults), so no per-pixel tolerance of float64's kind applies. Non-finite values
     fail; ``mask`` selects the pixels compared. Returns ``(mean_abs, worst)`` measured."""
