@@ -390,26 +390,24 @@ def _drop_strays(images, camera_json, other_frames: bool):
     (an ``ao.npy`` in a folder of G-buffers). A file named explicitly is always kept, so
     it gets its error."""
     gbuffers = {(p.parent, p.stem) for kind, p, _ in images if kind == "gbuffer"}
-    candidates = [(kind, p, explicit) for kind, p, explicit in images
-                  if not (kind == "depth" and not explicit and (p.parent, p.stem) in gbuffers)]
-    dropped = [p for kind, p, explicit in images
-               if kind == "depth" and not explicit and (p.parent, p.stem) in gbuffers]
-    for p in dropped:
-        warnings.warn(f"skipped {p}: it has the name of the G-buffer {p.stem}.npz beside it "
-                      "(an output, not a depth image); name it to bake it", stacklevel=3)
-
-    def framed(kind, p, explicit):
-        return kind != "depth" or explicit or _camera_for(p, camera_json) is not None
-    kept = [c for c in candidates if framed(*c)]
-    if kept or other_frames:
-        for kind, p, explicit in candidates:
-            if not framed(kind, p, explicit):
-                warnings.warn(f"skipped {p}: a {p.suffix} without a camera JSON beside "
-                              "G-buffers or other frames is not taken for a depth image "
-                              "(pass --camera CAM.json, or put a camera.json beside it)",
-                              stacklevel=3)
-        return kept
-    return candidates
+    kept, camera_less = [], []
+    for kind, p, explicit in images:
+        found = kind == "depth" and not explicit
+        if found and (p.parent, p.stem) in gbuffers:
+            warnings.warn(f"skipped {p}: it has the name of the G-buffer {p.stem}.npz beside "
+                          "it (an output, not a depth image); name it to bake it",
+                          stacklevel=3)
+        elif found and _camera_for(p, camera_json) is None:
+            camera_less.append((kind, p, explicit))
+        else:
+            kept.append((kind, p, explicit))
+    if not (kept or other_frames):
+        return camera_less           # nothing else to bake: these frames get their error
+    for _, p, _ in camera_less:
+        warnings.warn(f"skipped {p}: a {p.suffix} without a camera JSON beside G-buffers or "
+                      "other frames is not taken for a depth image (pass --camera "
+                      "CAM.json, or put a camera.json beside it)", stacklevel=3)
+    return kept
 
 
 def _depth_options(options) -> dict:
