@@ -224,7 +224,7 @@ def _far(mc, fo, px, dirc, persp, st, oc, counters):
         fr = (e.pa, e.pb, e.va, e.vb, e.ta, e.tb, e.c, e.s)
         r_win = math.inf
         if mc.reach < math.inf:
-            r_win = window_reach(fr, e.rho0, e.kappa, dirc.tlen, persp, mc.reach, oc,
+            r_win = window_reach(fr, e.rho0, e.kappa, persp, mc.reach, oc,
                                  mc.hw_scale, mc.b0, e.s_p, dirc.sigma, e.line)
         x0 = near_end_int(e.s_p, dirc.sigma, mc.near_radius, mc.b0)
         (hc, hs, qa, qb, kind, d_int, n, raises, wide, stop, m_v, m_t, tests,

@@ -130,7 +130,7 @@ def window_slope(tlen, c_i, hw_scale, ratio):
 
 
 @numba.njit(**JIT)
-def reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, kmin, kmax):
+def reach_window(fr, rho0, kappa, persp, reach, c_i, slope, hw_scale, b0, kmin, kmax):
     """Boundary distance (pixels) from which every point of every sector window ahead
     lies beyond a view ray that is out of ``reach`` (``inf``: none, or the skip is off).
 
@@ -147,8 +147,6 @@ def reach_window(fr, rho0, kappa, tlen, persp, reach, c_i, slope, hw_scale, b0, 
     rho0, kappa : float
         The receiver's in-plane ray (per unit depth; orthographic: ``rho`` in view units,
         ``kappa = 1``).
-    tlen : float
-        ``|T|``, the change of ``rho`` per pixel; not read (``slope`` includes it).
     persp : bool
         Perspective camera.
     reach : float
@@ -270,7 +268,7 @@ def sky_ranges(grid, depth):
 
 
 @numba.njit(**JIT)
-def window_reach(fr, rho0, kappa, tlen, persp, reach, oc, hw_scale, b0, s_p, sense, line):
+def window_reach(fr, rho0, kappa, persp, reach, oc, hw_scale, b0, s_p, sense, line):
     """:func:`reach_window` of a receiver (slice frame ``fr, rho0, kappa``, along-line
     coordinate ``s_p``, sweep line ``line``) of the orientation ``oc`` (``OrientC``)
     marching in sense ``sense`` (``+1``: along ``T``, ``-1``: against it), over the
@@ -285,9 +283,6 @@ def window_reach(fr, rho0, kappa, tlen, persp, reach, oc, hw_scale, b0, s_p, sen
     rho0, kappa : float
         Its in-plane ray (per unit depth; orthographic: ``rho`` in view units,
         ``kappa = 1``).
-    tlen : float
-        ``|T|``, the change of ``rho`` per pixel (passed on to :func:`reach_window`, which
-        does not read it).
     persp : bool
         Perspective camera.
     reach : float
@@ -315,7 +310,7 @@ def window_reach(fr, rho0, kappa, tlen, persp, reach, oc, hw_scale, b0, s_p, sen
     r_end = (oc.s_hi - s_p) if sense > 0 else (s_p - oc.s_lo)
     hmax = half_width(r_end + b0, hw_scale) + 1
     kmin, kmax = kappa_range(oc.q_first, oc.q_step, line - hmax, line + hmax, oc.n_lines)
-    return reach_window(fr, rho0, kappa, tlen, persp, reach, oc.c_i, oc.slope, hw_scale, b0,
+    return reach_window(fr, rho0, kappa, persp, reach, oc.c_i, oc.slope, hw_scale, b0,
                         kmin, kmax)
 
 
@@ -354,7 +349,7 @@ def _receiver_reach(cam, oc, rows, cols, ds, nrm, hw_scale, b0, reach, line_of, 
         for sense in (1.0, -1.0):
             rho0, kappa, fr = receiver_frame(cam, sense * oc.thx, sense * oc.thy, u, v, ds[i],
                                              nrm[i, 0], nrm[i, 1], nrm[i, 2])
-            r = window_reach(fr, rho0, kappa, oc.tlen, cam.persp, reach, oc, hw_scale, b0,
+            r = window_reach(fr, rho0, kappa, cam.persp, reach, oc, hw_scale, b0,
                              s_p, sense, line_of[i])
             best = max(best, r)
         out_r[i] = best

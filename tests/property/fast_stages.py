@@ -173,6 +173,6 @@ def reach_distances(gbuffer: GBuffer, settings: Settings, k: int):
             rho0, kappa, fr = receiver_frame(cam, sense * oc.thx, sense * oc.thy, u, v,
                                              float(rec.depth[i]), *map(float, rec.normal[i]))
             t_reach[i, j] = reach_own(fr, rho0, kappa, oc.tlen, cam.persp, reach)
-            r_win[i, j] = window_reach(fr, rho0, kappa, oc.tlen, cam.persp, reach, oc,
+            r_win[i, j] = window_reach(fr, rho0, kappa, cam.persp, reach, oc,
                                        mc.hw_scale, mc.b0, s_p, sense, line)
     return gbuffer, reach, rec.rows, rec.cols, t_reach, r_win
