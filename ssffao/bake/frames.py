@@ -10,6 +10,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from .. import validation as V
+from ..io._common import TIFF_EXTENSIONS
 from ..io.jsonfile import read_json
 from .paths import (DEFAULT_UP, ORBIT_PLACEMENT, _free_orbit, _is_camera_path, _orbit_of,
                     _scene_defaults, _vec3, _vfov, orbit_cameras, read_camera_path)
@@ -17,7 +18,7 @@ from .paths import (DEFAULT_UP, ORBIT_PLACEMENT, _free_orbit, _is_camera_path, _
 __all__ = ["Frame", "discover_frames", "GBUFFER_SUFFIXES", "DEPTH_SUFFIXES"]
 
 GBUFFER_SUFFIXES = (".npz",)
-DEPTH_SUFFIXES = (".npy", ".pfm", ".exr", ".png", ".tif", ".tiff")
+DEPTH_SUFFIXES = (".npy", ".pfm", ".exr", ".png") + TIFF_EXTENSIONS
 
 
 # -- frames ---------------------------------------------------------------------------

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import os
 
-IMAGE_EXTENSIONS = (".npy", ".npz", ".pfm", ".exr", ".png", ".tif", ".tiff")
+TIFF_EXTENSIONS = (".tif", ".tiff")
+IMAGE_EXTENSIONS = (".npy", ".npz", ".pfm", ".exr", ".png") + TIFF_EXTENSIONS
 
 
 def ext(path) -> str:

@@ -13,7 +13,7 @@ import os
 
 import numpy as np
 
-from ._common import IMAGE_EXTENSIONS, ext, unsupported
+from ._common import IMAGE_EXTENSIONS, TIFF_EXTENSIONS, ext, unsupported
 from .images import read_image, read_npz, write_image
 from .png import check_ao, read_png, write_ao_png, write_picture_png
 
@@ -111,7 +111,7 @@ def load_ao(path, *, channel: str | None = None) -> np.ndarray:
             a = a.astype(np.float64)
     elif e == ".npz":
         a = read_npz(path, None, prefer=("ao",))
-    elif e in (".tif", ".tiff"):
+    elif e in TIFF_EXTENSIONS:
         from .tiff import read_tiff
         a = read_tiff(path)
         if a.dtype.kind in "iub":
@@ -133,7 +133,8 @@ def save_bent_normals(path, normals, **opts) -> None:
     """Save bent normals ``(H, W, 3)`` (unit view-space vectors; sky 0) atomically.
 
     ``.npy`` / ``.npz`` (key ``"bent_normals"``) / ``.pfm`` / ``.exr`` (channels R, G, B
-    = x, y, z; ``half=True`` for float16) / ``.tif`` store the vectors as float32; ``.png`` stores
+    = x, y, z; ``half=True`` for float16) / ``.tif`` store the vectors as float32; ``.png``
+    stores
     the usual normal-map encoding, 8-bit RGB ``round(255 (n + 1) / 2)`` (sky: mid grey).
     """
     e = ext(path)

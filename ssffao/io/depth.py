@@ -48,7 +48,7 @@ import numpy as np
 from ..camera import Camera, linear_depth_from_ndc, linear_depth_from_ray_length, \
     linear_depth_from_window
 from ..gbuffer import GBuffer
-from ._common import ext
+from ._common import TIFF_EXTENSIONS, ext
 from .camera_json import parse_camera, read_camera_json
 from .images import read_image, read_npz
 
@@ -180,7 +180,7 @@ def read_normals(path, *, channel: str | None = None, notes: list | None = None)
         return 2 * codes[..., :3].astype(np.float64) / ((1 << bits) - 1) - 1
     else:
         a = read_npz(npath, channel, prefer=("normals",)) if e == ".npz" else read_image(npath)
-        if e in (".tif", ".tiff") and a.ndim == 3 and a.dtype.kind == "u":
+        if e in TIFF_EXTENSIONS and a.ndim == 3 and a.dtype.kind == "u":
             return 2 * a.astype(np.float64) / np.iinfo(a.dtype).max - 1
         if a.ndim != 3 or a.shape[2] != 3 or a.dtype.kind != "f":
             raise ValueError(f"normals {npath} must be a float (H, W, 3) image, got dtype "

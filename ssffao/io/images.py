@@ -27,8 +27,8 @@ import warnings
 
 import numpy as np
 
-from ._common import IMAGE_EXTENSIONS, as_image_array, check_exists, check_read_array, ext, \
-    no_opts, read_bytes, unsupported
+from ._common import IMAGE_EXTENSIONS, TIFF_EXTENSIONS, as_image_array, check_exists, \
+    check_read_array, ext, no_opts, read_bytes, unsupported
 from .atomic import atomic_write_bytes
 
 __all__ = ["IMAGE_EXTENSIONS", "read_image", "write_image", "read_metadata", "read_npz"]
@@ -78,7 +78,7 @@ def read_image(path, *, key: str | None = None, channel: str | None = None) -> n
     if e == ".png":
         from .png import read_png_any
         return read_png_any(path)
-    if e in (".tif", ".tiff"):
+    if e in TIFF_EXTENSIONS:
         from .tiff import read_tiff
         return read_tiff(path)
     raise unsupported(path)
@@ -139,7 +139,7 @@ def write_image(path, array, **opts) -> None:
             metadata = opts.pop("metadata", None)
             no_opts(path, opts)
             write_png_image(path, a, metadata)
-    elif e in (".tif", ".tiff"):
+    elif e in TIFF_EXTENSIONS:
         from .tiff import write_tiff
         no_opts(path, opts)
         write_tiff(path, array)
@@ -257,8 +257,8 @@ def read_npz(path, key=None, prefer=("depth", "ao")) -> np.ndarray:
                 if len(names) != 1:
                     raise ValueError(f"cannot read {path}: .npz holds {len(names)} arrays "
                                      f"({', '.join(names) or 'none'}) and none is named "
-                                     f"{' or '.join(map(repr, prefer))}; in Python pass key=, or store one "
-                                     "array per file")
+                                     f"{' or '.join(map(repr, prefer))}; in Python pass key=, or "
+                                     "store one array per file")
                 name = names[0]
         a = npz_member(z, name, path)
     return check_read_array(a, path, "image")
