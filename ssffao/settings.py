@@ -41,7 +41,7 @@ class Settings:
         ``far_spacing * 2 pi r / N``.
     sector_scale : float
         Sector window across lines relative to ``2 pi r / N``; 0 uses the receiver's line
-        alone (no sector averaging). The default is 0.25, a quarter of the sector's
+        alone (no sector averaging). The default is 0.125, an eighth of the sector's
         width, chosen from the measurements in docs/accuracy.md ("The sector window's
         width").
     lod_split : float
@@ -102,7 +102,7 @@ class Settings:
     view_tilt_deg: float = 15.0
     lod: bool = True
     far_spacing: float = 1.0
-    sector_scale: float = 0.25
+    sector_scale: float = 0.125
     lod_split: float = 1.2
     near_radius: float = 16.0
     near_step: float = 1.0

@@ -73,9 +73,12 @@ def test_a_user_falloff_is_keyed_by_its_table_everywhere_and_stably():
     from ssffao.bake import methods
     from ssffao.falloff import Falloff
     f = Falloff.from_function(lambda d: 1 / (1 + d * d), 2.0, name="mine")
-    s = Settings(falloff=f, radius=2.0)
+    # every field is in the digest: the one pinned is that of the settings of 2026-12-15
+    # (sector_scale 0.25 was the default then), so a change of a default does not move it
+    s = Settings(falloff=f, radius=2.0, sector_scale=0.25)
     assert f.table_digest() == "05de758cb48fecc86069ba6b5f5d6e802dd22275"
     assert s.digest() == "7330b1eda0703216"
+    assert Settings(falloff=f, radius=2.0).digest() != s.digest()
     assert evaluation._falloff_key(f) == "mine-2-05de758c"
     assert methods._falloff_key(s)["table"] == f.table_digest()
     g = Falloff.from_function(lambda d: 1 / (1 + d), 2.0, name="mine")
