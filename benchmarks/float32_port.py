@@ -10,7 +10,8 @@ module's own source again with every ``math.`` function replaced by its NumPy
 counterpart and every ``float`` (``float(x)``, ``map(float, ...)``) by ``np.float32``, so
 each value the march holds -- the receiver's frame, every sheet and proxy sample as it
 is read, the horizon, the clip point, the piece integrals, the running integral -- is a
-float32 scalar and every operation on it rounds to float32 (NumPy keeps float32 against Python scalars).
+float32 scalar and every operation on it rounds to float32 (NumPy keeps float32 against
+Python scalars).
 The constants (``CLIP_EPS``, ``EDGE_EPS``, ``NARROW_SIN``, ...) are the float64 port's,
 unchanged, as a literal translation keeps them. What stays float64 is what the module
 takes from the vectorised reference: the proxy (its running sums, which is the float32

@@ -195,9 +195,8 @@ def bake(inputs, out_dir, camera, depth_channel, background, normals_template,
             click.echo(f"failed: {r['frame']}: {r['error']}", err=True)
     rate = counts["ok"] / (elapsed / 60) if elapsed > 0 else 0.0
     line = (f"baked {len(rows)} frame{'s' if len(rows) != 1 else ''} into {out_dir}: "
-            f"{counts['ok']} done, "
-            f"{counts['skipped']} skipped, {counts['failed']} failed in {elapsed:.1f} s "
-            f"({rate:.1f} frames/min)")
+            f"{counts['ok']} done, {counts['skipped']} skipped, {counts['failed']} failed in "
+            f"{elapsed:.1f} s ({rate:.1f} frames/min)")
     o.result(line, {"out": out_dir, "manifest": f"{out_dir}/{bk.MANIFEST_NAME}",
                     "frames": len(rows), "done": counts["ok"], "skipped": counts["skipped"],
                     "failed": counts["failed"], "seconds": elapsed,

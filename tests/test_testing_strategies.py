@@ -95,7 +95,7 @@ def test_a_stamp_changes_depth_only_where_it_moves_it(g, data):
     moved = np.isfinite(d0) & (d1 != d0)
     assert moved.any() or not np.isfinite(d0[g.inner]).any()
     if not moved.any():
-        return                  # an all-sky inner part: nothing to stamp on (the guard may have depth)
+        return          # an all-sky inner part: nothing to stamp on (the guard may have depth)
     ratio = d1[moved] / d0[moved]
     # one factor for every moved pixel (to the dtype's rounding), at least 30% off
     tol = 8 * np.finfo(g.depth.dtype).eps

@@ -134,8 +134,8 @@ def save_bent_normals(path, normals, **opts) -> None:
 
     ``.npy`` / ``.npz`` (key ``"bent_normals"``) / ``.pfm`` / ``.exr`` (channels R, G, B
     = x, y, z; ``half=True`` for float16) / ``.tif`` store the vectors as float32; ``.png``
-    stores
-    the usual normal-map encoding, 8-bit RGB ``round(255 (n + 1) / 2)`` (sky: mid grey).
+    stores the usual normal-map encoding, 8-bit RGB ``round(255 (n + 1) / 2)`` (sky: mid
+    grey).
     """
     e = ext(path)
     if e not in AO_EXTENSIONS:
