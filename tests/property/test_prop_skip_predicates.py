@@ -108,3 +108,35 @@ def test_the_reach_predicates_are_exercised():
     assert not RS.own_line_out_of_reach(gs, s, row, col, 0, reach, 0.3 * t_reach[i, 0])
     assert RS.windows_out_of_reach(gs, s, proxy, row, col, 0, reach, r_win[i, 0])
     assert not RS.windows_out_of_reach(gs, s, proxy, row, col, 0, reach, 0.0)
+
+
+def test_the_window_bound_holds_where_its_lateral_term_matters():
+    """A case where the window bound's lateral extent (``C`` of
+    :func:`ssffao.fast.skips.reach_window`: the window's half-width at the bin centre and
+    the receiver's place within its line) is a third of the distance: on the diagonal
+    orientations of an anisotropic camera with a wide window, a bound without it passes
+    within reach of points that some receivers' windows read (found by hypothesis with
+    the term planted out; the drawn cases above rarely come this close)."""
+    from ssffao.camera import PerspectiveCamera
+    from ssffao.gbuffer import GBuffer
+    from ssffao.settings import Settings
+    cam = PerspectiveCamera(cx=4.0, cy=4.0, fx=5.671281819617709, fy=22.685127278470837)
+    g = GBuffer(np.ones((8, 8), np.float32), cam, 0, 0)
+    s = Settings(directions=8, b0=6, lod=False, sector_scale=1.0, lod_split=0.0,
+                 near_radius=0.0, near_exact=False, near_step=0.5, falloff="constant",
+                 radius=0.1, skip_sky=False)
+    checked = 0
+    for k in (1, 3):
+        gs, reach, rows, cols, _, r_win = reach_distances(g, s, k)
+        proxy = build_proxy(gs, s, directions(s.directions)[k])
+        for i in range(len(rows)):
+            for sense in range(2):
+                if not np.isfinite(r_win[i, sense]):
+                    continue
+                j = k if sense == 0 else k + s.directions // 2
+                checked += 1
+                assert RS.windows_out_of_reach(gs, s, proxy, int(rows[i]), int(cols[i]), j,
+                                               reach, float(r_win[i, sense])), (
+                    f"receiver ({rows[i]}, {cols[i]}), direction {j}: a point a window "
+                    f"reads past r_win = {r_win[i, sense]} lies within reach {reach}")
+    assert checked > 200
