@@ -20,8 +20,9 @@ Everything in one process and one run, so that the ratios hold on a noisy machin
    against), timed in a child process in the same run (ours and mipmap, full and
    far-only), so that every ratio is between two runs on one machine at one time. The
    child is ``benchmarks/_baseline.py``'s, which ``baseline_ab.py`` uses too.
-8. Far field alone, the skips on and off, the linear falloff, the radius at R/4 and 4R,
-   and the two-thread ceiling of the machine (a trivially parallel kernel).
+8. Far field alone, the skips on and off, the linear falloff (each beside a run of ours
+   N=16), the radius at R/4, R and 4R (in turn, ``--radius-rounds`` runs each, compared by
+   CPU time), and the two-thread ceiling of the machine (a trivially parallel kernel).
 9. ``--memory-sizes``: peak resident memory and time of one frame per size, each in a
    child process, and the bytes per inner pixel above ``import ssffao``.
 """
@@ -198,6 +199,9 @@ def main(argv=None):
                     help="a git worktree of the commit to measure the speed-up against")
     ap.add_argument("--baseline-cache", default=None,
                     help="NUMBA_CACHE_DIR for the baseline's kernels (kept between runs)")
+    ap.add_argument("--radius-rounds", type=int, default=4,
+                    help="runs of each radius (R/4, R, 4R in turn, alternately forward and "
+                         "backward)")
     ap.add_argument("--memory-sizes", default="320x180,1280x720,1920x1080,3840x2160",
                     help="inner sizes for the memory table ('' for none)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "performance.md"))
@@ -277,8 +281,6 @@ def main(argv=None):
             ("ours N=16 linear", s16.replace(falloff="linear"), "ssffao"),
             ("ours N=16 linear, skip_unreachable off",
              s16.replace(falloff="linear", skip_unreachable=False), "ssffao"),
-            ("ours N=16 R/4", s16.replace(radius=g.radius / 4), "ssffao"),
-            ("ours N=16 4R", s16.replace(radius=g.radius * 4), "ssffao"),
         ]
         res["variants"] = {}
         # each variant alternates with ours N=16 (two rounds), so that its ratio holds while
@@ -294,6 +296,22 @@ def main(argv=None):
                                          ours16_s=refs, ratio=sum(ts) / sum(refs),
                                          stats=out.stats)
             log(f"  {name}: {ts} (ours N=16 beside it {refs})")
+        # the radius: R/4, R and 4R in turn, forward then backward, each round; the ratio
+        # of the sums of process CPU time (the host's drift moves wall time more: a pair of
+        # wall-clock runs once differed by 1.35x for the same frame)
+        rads = {"R/4": g.radius / 4, "R": g.radius, "4R": g.radius * 4}
+        rad = {k: dict(radius=v, cpu_s=[], wall_s=[]) for k, v in rads.items()}
+        for v in rads.values():
+            _timed(g, s16.replace(radius=v))
+        for i in range(args.radius_rounds):
+            for k in (list(rads) if i % 2 == 0 else list(rads)[::-1]):
+                c0 = time.process_time()
+                dt, out = _timed(g, s16.replace(radius=rads[k]))
+                rad[k]["cpu_s"].append(time.process_time() - c0)
+                rad[k]["wall_s"].append(dt)
+                rad[k]["stats"] = out.stats
+        res["radius_runs"] = rad
+        log("  radius: " + ", ".join(f"{k} CPU {sum(v['cpu_s']):.1f} s" for k, v in rad.items()))
         # ours N=16 once more, after the variants: the machine's drift over the run
         res["ours16_again_s"] = statistics.median(_timed(g, s16)[0] for _ in range(2))
         log(f"  ours N=16 again: {res['ours16_again_s']:.2f} s (first {base16:.2f} s)")
@@ -510,6 +528,21 @@ def _more_tables(r) -> list:
                          f"{_per(st, 'raises', 16):.1f} |")
         lines += ["", f"Ours N=16 timed again after the variants: {r['ours16_again_s']:.2f} s "
                   f"(first {o16:.2f} s): the drift of the machine over the run.", ""]
+    rad = r.get("radius_runs")
+    if rad:
+        n_runs = len(rad["R"]["cpu_s"])
+        lines += [f"## The radius (R/4, R, 4R in turn, forward then backward; {n_runs} runs each)",
+                  "", "The ratio is of the sums of the process's CPU time, which this host's "
+                  "drift moves less than wall time.", "",
+                  "| radius | runs s (wall) | runs s (CPU) | CPU x R | far-field samples per "
+                  "rec-dir | raises per rec-dir |", "|---|---|---|---|---|---|"]
+        for k, v in rad.items():
+            lines.append(f"| {k} = {v['radius']:g} | " + ", ".join(f"{x:.2f}" for x in v["wall_s"])
+                         + " | " + ", ".join(f"{x:.2f}" for x in v["cpu_s"]) + " | "
+                         f"{sum(v['cpu_s']) / sum(rad['R']['cpu_s']):.2f} | "
+                         f"{_per(v['stats'], 'far_samples', 16):.1f} | "
+                         f"{_per(v['stats'], 'raises', 16):.1f} |")
+        lines.append("")
     mem = r.get("memory", [])
     if mem:
         lines += ["## Memory (one frame per process, ours N=16, first call with cached kernels)",
@@ -555,7 +588,11 @@ def _more_tables(r) -> list:
         lines.append(f"| two threads at least 1.8x one (or the machine's ceiling) | {sp:.2f}x "
                      f"(trivially parallel kernel: {ceiling:.2f}x{also}) | "
                      f"{_verdict(sp >= 1.8 or sp >= 0.95 * ceiling)} |")
-    rq, r4 = vr("ours N=16 R/4"), vr("ours N=16 4R")
+    if rad:
+        cpu = {k: sum(v["cpu_s"]) for k, v in rad.items()}
+        rq, r4 = cpu["R/4"] / cpu["R"], cpu["4R"] / cpu["R"]
+    else:
+        rq, r4 = vr("ours N=16 R/4"), vr("ours N=16 4R")
     flat = max(abs(rq - 1), abs(r4 - 1))
     lines.append(f"| time flat in the radius (R/4, 4R within 10%) | {rq:.2f}x, {r4:.2f}x | "
                  f"{_verdict(flat <= 0.10)} |")
