@@ -10,6 +10,8 @@ defaults and with each candidate setting of ``CANDIDATES``, and sparse N=16: e_A
 e<5% in %, the bias (mean ``A - A_true`` in points: positive = too dark) and the wall
 time of the one frame (a single run: not a timing to compare on a busy machine).
 docs/benchmarks.md ("Candidates for the linear falloff's two misses") has a run.
+``--where PNG`` also maps the receivers where ours and sparse differ most; ``--time ROUNDS``
+times the candidates in turn instead (process CPU time, no ground truth).
 """
 
 from __future__ import annotations
@@ -44,10 +46,20 @@ def main(argv=None):
     ap.add_argument("falloff", choices=["rational", "linear", "smoothstep", "exponential",
                                         "constant"])
     ap.add_argument("--size", default="1280x720")
+    ap.add_argument("--where", default=None, metavar="PNG",
+                    help="also write where ours (defaults) and sparse differ: the receivers "
+                         "where ours is worse by more than 2 points, red if too dark, orange "
+                         "if too bright; blue where it is better by as much")
+    ap.add_argument("--time", type=int, default=0, metavar="ROUNDS",
+                    help="instead of the errors: time the defaults and each candidate in turn "
+                         "(forward, then backward), ROUNDS runs each, process CPU time, with "
+                         "the frame's far-field and near-field samples per receiver-direction")
     args = ap.parse_args(argv)
     w, h = (int(x) for x in args.size.split("x"))
     g = scene_gbuffer(args.scene, size=(w, h))
     base = dict(radius=g.radius, falloff=args.falloff, directions=16)
+    if args.time:
+        return time_candidates(g, base, args.time)
     truth = ground_truth(g, Settings(**base).falloff_fn)
     print(f"{args.scene} {w}x{h} {args.falloff} (R={g.radius:g}); ground truth noise "
           f"{100 * truth.noise:.3f}%", flush=True)
@@ -57,6 +69,58 @@ def main(argv=None):
         e_a, e5, bias, sec = _errors(g, truth, s, method)
         print(f"  {name:18s} e_A {e_a:.3f}%  e<5% {e5:.2f}%  bias {bias:+.3f}  {sec:.1f} s",
               flush=True)
+    if args.where:
+        where_ours_loses(g, truth, Settings(**base), args.where)
+
+
+def time_candidates(g, base, rounds):
+    """Ours N=16 with each candidate, run in turn (forward, then backward) ``rounds`` times;
+    prints the sums of process CPU time against the defaults' and the work per
+    receiver-direction."""
+    runs = {name: [] for name, _ in CANDIDATES}
+    stats = {}
+    for name, kw in CANDIDATES:
+        ambient_obscurance(g, Settings(**{**base, **kw}))
+    for i in range(rounds):
+        for name, kw in (CANDIDATES if i % 2 == 0 else CANDIDATES[::-1]):
+            c0 = time.process_time()
+            res = ambient_obscurance(g, Settings(**{**base, **kw}))
+            runs[name].append(time.process_time() - c0)
+            stats[name] = res.stats
+    ref = sum(runs["defaults"])
+    for name, _ in CANDIDATES:
+        st = stats[name]
+        n = st["receivers"] * base["directions"]
+        print(f"  {name:18s} CPU {', '.join(f'{x:.2f}' for x in runs[name])} s: "
+              f"{sum(runs[name]) / ref:.3f}x the defaults; per receiver-direction "
+              f"{st['near_samples'] / n:.1f} near, {st['far_samples'] / n:.1f} far samples, "
+              f"{st['raises'] / n:.2f} raises", flush=True)
+
+
+def where_ours_loses(g, truth, settings, path, margin=0.02):
+    """A PNG of the inner image (depth in grey, sky white) with a square on each ground-truth
+    receiver where ``|A_ours - A_true|`` and ``|A_sparse - A_true|`` differ by more than
+    ``margin``, and the counts of each kind."""
+    import imageio.v3 as iio
+    a = {m: ambient_obscurance(g, settings, method=m).obscurance[truth.rows, truth.cols]
+         for m in ("ssffao", "sparse")}
+    err = a["ssffao"] - truth.values
+    diff = np.abs(err) - np.abs(a["sparse"] - truth.values)
+    d = g.depth[g.inner]
+    fin = np.isfinite(d)
+    lo, hi = np.percentile(d[fin], [1, 99])
+    grey = np.where(fin, 0.25 + 0.6 * (1 - np.clip((np.where(fin, d, lo) - lo) / (hi - lo), 0, 1)),
+                    1.0)
+    img = np.repeat(grey[..., None], 3, axis=2)
+    kinds = {"worse, too dark": ((diff > margin) & (err > 0), (1.0, 0.0, 0.0)),
+             "worse, too bright": ((diff > margin) & (err <= 0), (1.0, 0.6, 0.0)),
+             "better": (diff < -margin, (0.0, 0.3, 1.0))}
+    for mask, colour in kinds.values():
+        for r, c in zip(truth.rows[mask], truth.cols[mask]):
+            img[max(r - 3, 0):r + 4, max(c - 3, 0):c + 4] = colour
+    iio.imwrite(path, (255 * img).astype(np.uint8))
+    print(f"  ours against sparse, of {len(err)} receivers (margin {100 * margin:g} points): "
+          + ", ".join(f"{k} {int(m.sum())}" for k, (m, _) in kinds.items()) + f"; wrote {path}")
 
 
 if __name__ == "__main__":
