@@ -297,8 +297,8 @@ def main(argv=None):
                                          stats=out.stats)
             log(f"  {name}: {ts} (ours N=16 beside it {refs})")
         # the radius: R/4, R and 4R in turn, forward then backward, each round; the ratio
-        # of the sums of process CPU time (the host's drift moves wall time more: a pair of
-        # wall-clock runs once differed by 1.35x for the same frame)
+        # of the sums of process CPU time (the host's drift moves wall time more: two wall-clock
+        # runs of the same work, 4R and R, once differed by 1.35x)
         rads = {"R/4": g.radius / 4, "R": g.radius, "4R": g.radius * 4}
         rad = {k: dict(radius=v, cpu_s=[], wall_s=[]) for k, v in rads.items()}
         for v in rads.values():

@@ -119,8 +119,11 @@ def where_ours_loses(g, truth, settings, path, margin=0.02):
         for r, c in zip(truth.rows[mask], truth.cols[mask]):
             img[max(r - 3, 0):r + 4, max(c - 3, 0):c + 4] = colour
     iio.imwrite(path, (255 * img).astype(np.uint8))
+    worse = diff > margin
     print(f"  ours against sparse, of {len(err)} receivers (margin {100 * margin:g} points): "
-          + ", ".join(f"{k} {int(m.sum())}" for k, (m, _) in kinds.items()) + f"; wrote {path}")
+          + ", ".join(f"{k} {int(m.sum())}" for k, (m, _) in kinds.items())
+          + f"; where ours is worse, mean A - A_true: ours {100 * err[worse].mean():+.2f}, "
+          f"sparse {100 * (a['sparse'] - truth.values)[worse].mean():+.2f} points; wrote {path}")
 
 
 if __name__ == "__main__":
