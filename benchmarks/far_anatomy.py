@@ -1,6 +1,7 @@
 """What a far-field sample costs, by taking the far field apart: far-only frames of variants
 of the kernels, each a copy of this checkout's ``ssffao`` with one edit, timed in fresh
-processes in turn (forward, then backward), process CPU time per frame.
+processes in turn (forward, then backward), process CPU time per frame (each process keeps
+the faster of two frames after a warm-up; a row is the mean over its processes).
 
     python benchmarks/far_anatomy.py                  # Sponza if present, 1280x720, 2 rounds
     python benchmarks/far_anatomy.py --scene courtyard --size 640x360 --rounds 4
