@@ -129,14 +129,11 @@ def test_the_window_bound_holds_where_its_lateral_term_matters():
     for k in (1, 3):
         gs, reach, rows, cols, _, r_win = reach_distances(g, s, k)
         proxy = build_proxy(gs, s, directions(s.directions)[k])
-        for i in range(len(rows)):
-            for sense in range(2):
-                if not np.isfinite(r_win[i, sense]):
-                    continue
-                j = k if sense == 0 else k + s.directions // 2
-                checked += 1
-                assert RS.windows_out_of_reach(gs, s, proxy, int(rows[i]), int(cols[i]), j,
-                                               reach, float(r_win[i, sense])), (
-                    f"receiver ({rows[i]}, {cols[i]}), direction {j}: a point a window "
-                    f"reads past r_win = {r_win[i, sense]} lies within reach {reach}")
+        # every receiver and sense with a finite distance (no draw: n is all of them)
+        for row, col, sense, r in _checked(rows, cols, r_win, None, n=r_win.size):
+            j = k if sense == 0 else k + s.directions // 2
+            checked += 1
+            assert RS.windows_out_of_reach(gs, s, proxy, row, col, j, reach, r), (
+                f"receiver ({row}, {col}), direction {j}: a point a window reads past "
+                f"r_win = {r} lies within reach {reach}")
     assert checked > 200
