@@ -37,7 +37,8 @@ def _errors(g, truth, settings, method="ssffao"):
     seconds = time.perf_counter() - t0
     a = res.obscurance[truth.rows, truth.cols]
     e = np.abs(a - truth.values)
-    return 100 * e.mean(), 100 * (e < 0.05).mean(), 100 * (a - truth.values).mean(), seconds
+    return (100 * e.mean(), 100 * (e < 0.05).mean(), 100 * (a - truth.values).mean(), seconds,
+            a)
 
 
 def main(argv=None):
@@ -65,12 +66,13 @@ def main(argv=None):
           f"{100 * truth.noise:.3f}%", flush=True)
     rows = [(name, Settings(**{**base, **kw}), "ssffao") for name, kw in CANDIDATES]
     rows.append(("sparse N=16", Settings(**base), "sparse"))
+    sampled = {}
     for name, s, method in rows:
-        e_a, e5, bias, sec = _errors(g, truth, s, method)
+        e_a, e5, bias, sec, sampled[name] = _errors(g, truth, s, method)
         print(f"  {name:18s} e_A {e_a:.3f}%  e<5% {e5:.2f}%  bias {bias:+.3f}  {sec:.1f} s",
               flush=True)
     if args.where:
-        where_ours_loses(g, truth, Settings(**base), args.where)
+        where_ours_loses(g, truth, sampled["defaults"], sampled["sparse N=16"], args.where)
 
 
 def time_candidates(g, base, rounds):
@@ -79,8 +81,8 @@ def time_candidates(g, base, rounds):
     receiver-direction."""
     runs = {name: [] for name, _ in CANDIDATES}
     stats = {}
-    for name, kw in CANDIDATES:
-        ambient_obscurance(g, Settings(**{**base, **kw}))
+    # one warm-up loads the kernels: every candidate runs the same compiled code
+    ambient_obscurance(g, Settings(**base))
     for i in range(rounds):
         for name, kw in (CANDIDATES if i % 2 == 0 else CANDIDATES[::-1]):
             c0 = time.process_time()
@@ -97,21 +99,16 @@ def time_candidates(g, base, rounds):
               f"{st['raises'] / n:.2f} raises", flush=True)
 
 
-def where_ours_loses(g, truth, settings, path, margin=0.02):
-    """A PNG of the inner image (depth in grey, sky white) with a square on each ground-truth
-    receiver where ``|A_ours - A_true|`` and ``|A_sparse - A_true|`` differ by more than
-    ``margin``, and the counts of each kind."""
+def where_ours_loses(g, truth, a_ours, a_sparse, path, margin=0.02):
+    """A PNG of the inner image (:func:`ssffao.viz.depth_image`: near light, sky black) with
+    a square on each ground-truth receiver where ``|A_ours - A_true|`` and
+    ``|A_sparse - A_true|`` differ by more than ``margin``, and the counts of each kind;
+    ``a_ours``, ``a_sparse``: the two methods' A at the ground truth's receivers."""
     import imageio.v3 as iio
-    a = {m: ambient_obscurance(g, settings, method=m).obscurance[truth.rows, truth.cols]
-         for m in ("ssffao", "sparse")}
-    err = a["ssffao"] - truth.values
-    diff = np.abs(err) - np.abs(a["sparse"] - truth.values)
-    d = g.depth[g.inner]
-    fin = np.isfinite(d)
-    lo, hi = np.percentile(d[fin], [1, 99])
-    grey = np.where(fin, 0.25 + 0.6 * (1 - np.clip((np.where(fin, d, lo) - lo) / (hi - lo), 0, 1)),
-                    1.0)
-    img = np.repeat(grey[..., None], 3, axis=2)
+    from ssffao.viz import depth_image
+    err = a_ours - truth.values
+    diff = np.abs(err) - np.abs(a_sparse - truth.values)
+    img = np.repeat(depth_image(g.depth[g.inner])[..., None], 3, axis=2)
     kinds = {"worse, too dark": ((diff > margin) & (err > 0), (1.0, 0.0, 0.0)),
              "worse, too bright": ((diff > margin) & (err <= 0), (1.0, 0.6, 0.0)),
              "better": (diff < -margin, (0.0, 0.3, 1.0))}
@@ -123,7 +120,7 @@ def where_ours_loses(g, truth, settings, path, margin=0.02):
     print(f"  ours against sparse, of {len(err)} receivers (margin {100 * margin:g} points): "
           + ", ".join(f"{k} {int(m.sum())}" for k, (m, _) in kinds.items())
           + f"; where ours is worse, mean A - A_true: ours {100 * err[worse].mean():+.2f}, "
-          f"sparse {100 * (a['sparse'] - truth.values)[worse].mean():+.2f} points; wrote {path}")
+          f"sparse {100 * (a_sparse - truth.values)[worse].mean():+.2f} points; wrote {path}")
 
 
 if __name__ == "__main__":
