@@ -20,11 +20,11 @@ Variants (ours N=16, far field only, default settings otherwise):
 
 The edits are text replacements on ``ssffao/fast/farfield.py`` and
 ``ssffao/fast/combine.py``; one whose text is no longer there stops the script with the
-name of the variant (the kernels changed: update the edit). Each variant compiles once
-into its own kernel cache under ``--work`` (default: a temporary folder). The figures are
-per far-field sample of the frame (the frame's ``stats``), so the difference of two rows
-is what the part removed costs; the frame's other stages (setup, proxy, slice weights)
-are in every row.
+name of the variant (the kernels changed: update the edit). Each copy compiles once into
+its own kernel cache under ``--work`` (default: a temporary folder); the two variants
+without edits share one copy. The figures are per far-field sample of the frame (the
+frame's ``stats``), so the difference of two rows is what the part removed costs; the
+frame's other stages (setup, proxy, slice weights) are in every row.
 """
 
 from __future__ import annotations
@@ -166,8 +166,9 @@ print(json.dumps(dict(cpu=min(c for c, _ in runs), wall=min(x for _, x in runs),
 
 
 def make_variant(name: str, work: Path) -> Path:
-    """A copy of this checkout's ``ssffao`` with the variant's edits, under ``work``."""
-    tree = work / name.replace(" ", "_")
+    """A copy of this checkout's ``ssffao`` with the variant's edits, under ``work``; the
+    variants without edits (``default``, ``endpoint``) share one copy and its kernels."""
+    tree = work / (name.replace(" ", "_") if VARIANTS[name][1] else "unedited")
     if tree.exists():
         shutil.rmtree(tree / "ssffao")
     shutil.copytree(ROOT / "ssffao", tree / "ssffao",
@@ -212,7 +213,12 @@ def main(argv=None):
             sys.exit(f"unknown variant {n!r}; known: {', '.join(VARIANTS)}")
     tmp = None if args.work else tempfile.TemporaryDirectory(prefix="ssffao-anatomy-")
     work = Path(args.work or tmp.name)
-    trees = {n: make_variant(n, work) for n in names}
+    copies, trees = {}, {}
+    for n in names:
+        key = n if VARIANTS[n][1] else None       # the unedited variants share a copy
+        if key not in copies:
+            copies[key] = make_variant(n, work)
+        trees[n] = copies[key]
     res = {n: [] for n in names}
     for i in range(args.rounds):
         for n in (names if i % 2 == 0 else names[::-1]):
