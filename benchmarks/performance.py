@@ -301,8 +301,6 @@ def main(argv=None):
         # runs of the same work, 4R and R, once differed by 1.35x)
         rads = {"R/4": g.radius / 4, "R": g.radius, "4R": g.radius * 4}
         rad = {k: dict(radius=v, cpu_s=[], wall_s=[]) for k, v in rads.items()}
-        for v in rads.values():
-            _timed(g, s16.replace(radius=v))
         for i in range(args.radius_rounds):
             for k in (list(rads) if i % 2 == 0 else list(rads)[::-1]):
                 c0 = time.process_time()
