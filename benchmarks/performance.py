@@ -384,7 +384,8 @@ def markdown(r) -> str:
         "measured).",
         f"Scene **{r['scene']}**, inner {w}x{h} (+{r['guard'][0]}x{r['guard'][1]} guard per side, "
         f"so {w + 2 * r['guard'][0]}x{h + 2 * r['guard'][1]} pixels), rational falloff, "
-        f"R = {r['radius']:g}, B0 = 10, one view, LOD, near radius 16 px.",
+        f"R = {r['radius']:g}, the default settings (B0 = {Settings.b0}, far spacing "
+        f"{Settings.far_spacing:g}, one view, LOD, near radius {Settings.near_radius:g} px).",
         "",
         f"Machine: {machine_line(r['machine'])}.",
         "",

@@ -22,7 +22,7 @@ import numpy as np
 from . import __version__
 from . import validation as V
 from .falloff import FALLOFF_NAMES
-from .settings import METHODS
+from .settings import METHODS, Settings
 
 AO_OUT_HELP = (".npy, .npz, .pfm, .exr, .tif (float32 visibility of the inner image) or .png "
                "(8-bit, --bits 16)")
@@ -315,10 +315,11 @@ _ao_options = [
     click.option("--method", type=click.Choice(METHODS), default="ssffao", show_default=True),
     click.option("--directions", type=int, default=16, show_default=True,
                  help="N screen half-directions (16 = the paper's K = 8x2)."),
-    click.option("--b0", type=int, default=10, show_default=True, help="Proxy bin length."),
+    click.option("--b0", type=int, default=Settings.b0, show_default=True,
+                 help="Proxy bin length."),
     click.option("--views", type=click.IntRange(1, 2), default=1, show_default=True),
     click.option("--lod/--no-lod", default=True, show_default=True),
-    click.option("--near-radius", type=float, default=16.0, show_default=True,
+    click.option("--near-radius", type=float, default=Settings.near_radius, show_default=True,
                  help="Dense near-field radius (pixels)."),
     click.option("--far-only", is_flag=True, help="Far-field component only."),
     click.option("--falloff", type=click.Choice(FALLOFF_NAMES), default="rational",
@@ -429,7 +430,8 @@ def demo(out, size, scene, impl, threads, quiet, no_progress, as_json):
     finally:
         close()
     save_gbuffer(folder / "gbuffer.npz", g)
-    o.status(f"computing AO (ssffao, N=16, B0=10, rational falloff, R={spec.radius:g})")
+    o.status(f"computing AO (ssffao, N=16, B0={Settings.b0}, rational falloff, "
+             f"R={spec.radius:g})")
     res = _run_ao(g, "ssffao", Settings(radius=spec.radius), impl, o, threads)
     from .io import save_ao
     save_ao(folder / "ao.npy", res.visibility)

@@ -27,7 +27,11 @@ class Settings:
         orientation serves both ways along its lines, so N = 16 is the paper's
         "K = 8 x 2").
     b0 : int
-        Proxy bin length in pixel steps at LOD 0 (the paper's B0).
+        Proxy bin length in pixel steps at LOD 0 (the paper's B0). The default is 5, half
+        the paper's 10: the coarser levels hold the same maxima either way (a level-1 bin
+        of 10 steps is the paper's level-0 bin), but the far field's first bins, the near
+        field's end and the split at depth jumps (which descends to level 0) are twice as
+        fine. Measured in docs/benchmarks.md ("The defaults of 2026-12-25").
     views : {1, 2}
         Proxy projections per bin: 1 = highest point, 2 = two support lines tilted by
         ``view_tilt_deg`` whose intersection is the end point S_n.
@@ -38,7 +42,9 @@ class Settings:
     far_spacing : float
         Far-field sample spacing relative to the sector width ``2 pi r / N`` at screen
         distance ``r``: a bin of level ``l`` is sampled once its length is at most
-        ``far_spacing * 2 pi r / N``.
+        ``far_spacing * 2 pi r / N``. The default 0.8 takes each coarser level a little
+        later than the sector's width allows (1); measured with ``b0`` in
+        docs/benchmarks.md ("The defaults of 2026-12-25").
     sector_scale : float
         Sector window across lines relative to ``2 pi r / N``; 0 uses the receiver's line
         alone (no sector averaging). The default is 0.125, an eighth of the sector's
@@ -97,11 +103,11 @@ class Settings:
     """
 
     directions: int = 16
-    b0: int = 10
+    b0: int = 5
     views: int = 1
     view_tilt_deg: float = 15.0
     lod: bool = True
-    far_spacing: float = 1.0
+    far_spacing: float = 0.8
     sector_scale: float = 0.125
     lod_split: float = 1.2
     near_radius: float = 16.0

@@ -3,9 +3,12 @@ import pytest
 from ssffao.settings import Settings
 
 
-def test_defaults_are_the_papers():
+def test_defaults_are_the_papers_but_for_the_bins():
     s = Settings()
-    assert s.directions == 16 and s.orientations == 8 and s.b0 == 10 and s.views == 1
+    assert s.directions == 16 and s.orientations == 8 and s.views == 1
+    # the paper's B0 = 10 and levels at the sector's width, halved and narrowed
+    # (docs/benchmarks.md, "The defaults of 2026-12-25")
+    assert (s.b0, s.far_spacing) == (5, 0.8)
     assert s.falloff == "rational" and s.radius is None  # automatic, per G-buffer
     assert Settings(radius=2.0).falloff_fn.name == "rational"
     with pytest.raises(ValueError, match="radius is None"):
@@ -75,7 +78,7 @@ def test_a_user_falloff_is_keyed_by_its_table_everywhere_and_stably():
     f = Falloff.from_function(lambda d: 1 / (1 + d * d), 2.0, name="mine")
     # every field is in the digest: the one pinned is that of the settings of 2026-12-15
     # (sector_scale 0.25 was the default then), so a change of a default does not move it
-    s = Settings(falloff=f, radius=2.0, sector_scale=0.25)
+    s = Settings(falloff=f, radius=2.0, sector_scale=0.25, b0=10, far_spacing=1.0)
     assert f.table_digest() == "05de758cb48fecc86069ba6b5f5d6e802dd22275"
     assert s.digest() == "7330b1eda0703216"
     assert Settings(falloff=f, radius=2.0).digest() != s.digest()

@@ -58,9 +58,9 @@ class BenchMethod:
         return int(dict(self.options)["rays"])
 
 
-def _ours(n, b0=10, views=1, lod=True):
+def _ours(n, b0=Settings.b0, views=1, lod=True):
     parts = [f"ours N={n}"]
-    if b0 != 10:
+    if b0 != Settings.b0:
         parts.append(f"B0={b0}")
     if views == 2:
         parts.append("2 views")
@@ -88,7 +88,7 @@ def method_grid(mode: str = "full") -> tuple:
                 BenchMethod("dense N=16", "dense", (("directions", 16),)), _ray_traced(64))
     if mode != "full":
         raise ValueError(f"mode must be 'quick' or 'full', got {mode!r}")
-    ours = [_ours(n, b0, views, lod) for n in (8, 16, 32) for b0 in (10, 5, 20)
+    ours = [_ours(n, b0, views, lod) for n in (8, 16, 32) for b0 in (5, 10, 20)
             for views in (1, 2) for lod in (True, False)]
     return tuple(ours + [BenchMethod(f"mipmap N={n}", "mipmap", (("directions", n),))
                          for n in (16, 32, 64)]

@@ -7,7 +7,9 @@ Cases
 ``CASES`` maps each case's name to the function that builds it; the function's
 docstring says what the case exercises (camera, scene, views, LOD, falloff, nodes),
 and so do ``python -m ssffao.porting.golden --list`` and the manifest's
-``description`` (both from that docstring).
+``description`` (both from that docstring). Each case sets ``b0`` and ``far_spacing``
+itself (most at the paper's ``far_spacing`` 1), so that the vectors do not move when a
+default of :class:`~ssffao.settings.Settings` does.
 
 Every case has ``N = 8`` half-directions and stores the proxy of every orientation
 ``k = 0 .. 3``: orientation ``k = 3`` (``alpha = 135`` degrees, whose sweep grid starts
@@ -114,7 +116,8 @@ def _plane():
     cam = PerspectiveCamera(17.0, 15.0, 9.4, 7.7)
     n = np.array([0.35, -0.25, 1.0])
     depth = plane_depth(cam, (16, 18), n / np.linalg.norm(n), 0.75)
-    s = Settings(directions=8, b0=3, near_radius=4.0, falloff="rational", radius=0.4)
+    s = Settings(directions=8, b0=3, near_radius=4.0, falloff="rational", radius=0.4,
+                 far_spacing=1.0)
     return depth, cam, (2, 2), s
 
 
@@ -125,7 +128,7 @@ def _step():
     depth = np.where(0.6 * u + 0.8 * v > 11.0, 0.55, 0.8)
     depth[4:9, 11:16] = 0.45
     s = Settings(directions=8, b0=2, views=2, view_tilt_deg=20.0, near_radius=3.0,
-                 falloff="linear", radius=0.5, sector_scale=1.5)
+                 falloff="linear", radius=0.5, sector_scale=1.5, far_spacing=1.0)
     return depth, cam, (2, 2), s
 
 
@@ -136,7 +139,8 @@ def _ortho_bumps():
     u, v = _grid((16, 20))
     depth = 0.75 + 0.08 * np.sin(0.7 * u) * np.cos(0.5 * v) + 0.05 * np.sin(0.3 * (u + v))
     s = Settings(directions=8, b0=2, lod=False, near_radius=2.5, near_exact=False,
-                 near_step=1.5, falloff="smoothstep", radius=0.3, quadrature=2)
+                 near_step=1.5, falloff="smoothstep", radius=0.3, quadrature=2,
+                 far_spacing=1.0)
     return depth, cam, (1, 1), s
 
 
@@ -162,7 +166,7 @@ def _pit():
     depth[5:11, 5:11] = 0.95
     s = Settings(directions=8, b0=2, far_only=True, near_radius=1.0, falloff="constant",
                  radius=10.0,
-                 quadrature=8, falloff_distance="endpoint")
+                 quadrature=8, falloff_distance="endpoint", far_spacing=1.0)
     return depth, cam, (2, 2), s
 
 
@@ -175,7 +179,7 @@ def _boxes():
     depth[3:8, 3:7] = 0.55
     depth[9:14, 10:15] = 0.65
     s = Settings(directions=8, b0=2, near_radius=2.0, falloff="rational", radius=0.35,
-                 piece_integral="midpoint")
+                 piece_integral="midpoint", far_spacing=1.0)
     return depth, cam, (2, 2), s
 
 
@@ -186,7 +190,8 @@ def _colonnade():
     u, v = _grid((16, 20))
     depth = np.where(v > 11.0, 0.95 - 0.08 * (v - 11.0), 0.95)    # a far wall, a floor
     depth = np.where((np.mod(u, 5.0) < 2.0) & (v < 12.5), 0.62, depth)   # columns
-    s = Settings(directions=8, b0=2, near_radius=2.0, falloff="rational", radius=0.4)
+    s = Settings(directions=8, b0=2, near_radius=2.0, falloff="rational", radius=0.4,
+                 far_spacing=1.0)
     return depth, cam, (2, 2), s
 
 
@@ -199,7 +204,7 @@ def _ortho_views2():
     depth[6:10, 6:10] = 0.6
     depth[:3, 12:] = np.inf
     s = Settings(directions=8, b0=2, views=2, view_tilt_deg=15.0, near_radius=2.0,
-                 falloff="rational", radius=0.3)
+                 falloff="rational", radius=0.3, far_spacing=1.0)
     return depth, cam, (1, 1), s
 
 
@@ -210,7 +215,8 @@ def _unit_bins():
     u, v = _grid((14, 16))
     depth = 0.7 + 0.02 * u
     depth[4:9, 5:9] = 0.5
-    s = Settings(directions=8, b0=1, near_radius=1.0, falloff="constant", radius=0.3)
+    s = Settings(directions=8, b0=1, near_radius=1.0, falloff="constant", radius=0.3,
+                 far_spacing=1.0)
     return depth, cam, (2, 2), s
 
 

@@ -246,10 +246,10 @@ def settings(*, scale: float = 1.0, radius_rel=(0.01, 3.0), falloffs=FALLOFF_NAM
     piece integral, segment / endpoint falloff distance, every skip on/off. Keyword ``fixed`` fields override (a value or a
     strategy), e.g. ``settings(views=2, falloff=st.sampled_from(["linear", "constant"]))``.
 
-    ``far_spacing`` is drawn from ``[0.5, 1.25]`` by default, around its default 1.
-    Wider spacings, where ``far_spacing * 2 pi / N >= 2`` and every LOD level's bin
-    length fits the spacing from the far field's first bin on, are valid: the reach skip
-    caps the level at the levels built, and
+    ``far_spacing`` is drawn from ``[0.5, 1.25]`` by default, around its default 0.8 and
+    the paper's 1. Wider spacings, where ``far_spacing * 2 pi / N >= 2`` and every LOD
+    level's bin length fits the spacing from the far field's first bin on, are valid: the
+    reach skip caps the level at the levels built, and
     ``tests/property/test_prop_skips.py::test_wide_far_spacing_with_finite_falloff``
     checks such a case (finite-support falloff, skip on equals off). Pass
     ``far_spacing=...`` to draw them here.

@@ -35,6 +35,6 @@ PLANE_TOLERANCE_DEFAULT = {
     ("ssffao", 2): 3e-3,
     ("mipmap", 1): 1.5e-2,
 }
-"""The same with the default :class:`~ssffao.settings.Settings` (N = 16, B0 = 10, near
-radius 16 px, tilt 15 degrees for two views): measured 2.2e-4 (one view), 1.1e-3 (two
-views), 6.6e-3 (mipmap)."""
+"""The same with the default :class:`~ssffao.settings.Settings` (N = 16, near radius 16 px,
+tilt 15 degrees for two views), measured with B0 = 10 and far spacing 1: 2.2e-4 (one
+view), 1.1e-3 (two views), 6.6e-3 (mipmap)."""
