@@ -7,7 +7,7 @@ For each scene (the procedural ones, and Sponza when the shared scenes are prese
 rendered from its own camera at the inner size with a wide guard band (30% per side):
 a screen-space ray-traced reference of the inner image on that wide buffer (its
 occluders reach 30% beyond the image on every side), then the buffer cropped to smaller
-guard bands, ssffao's AO of the inner image of each crop (fast path, N = 16, B0 = 10,
+guard bands, ssffao's AO of the inner image of each crop (fast path, default settings,
 rational falloff with the scene's radius), and its e_A against the one reference over
 the inner non-sky pixels. The "extra" columns are the e_A added by the narrower guard
 band (e_A minus the e_A with the 30% band): what a narrower guard band costs. A scene

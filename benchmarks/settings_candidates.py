@@ -9,7 +9,9 @@ receivers, :func:`ssffao.bench.truth.ground_truth`, cached), then ours N=16 with
 defaults and with each candidate setting of ``CANDIDATES``, and sparse N=16: e_A and
 e<5% in %, the bias (mean ``A - A_true`` in points: positive = too dark) and the wall
 time of the one frame (a single run: not a timing to compare on a busy machine).
-docs/benchmarks.md ("Candidates for the linear falloff's two misses") has a run.
+docs/benchmarks.md ("The defaults of 2026-12-25", and the candidates before them) has
+runs. Mipmap and sparse share ``b0``, the near field and the level schedule with ours, so
+``--baselines`` also runs sparse with each candidate, the fair comparison.
 ``--where PNG`` also maps the receivers where ours and sparse differ most; ``--time ROUNDS``
 times the candidates in turn instead (process CPU time, no ground truth).
 """
@@ -26,9 +28,12 @@ from ssffao.evaluation import scene_gbuffer
 from ssffao.fast.combine import ambient_obscurance
 from ssffao.settings import Settings
 
-CANDIDATES = [("defaults", {}), ("lod_split 1.1", {"lod_split": 1.1}),
-              ("lod_split 1.05", {"lod_split": 1.05}), ("near_radius 24", {"near_radius": 24.0}),
-              ("far_spacing 0.8", {"far_spacing": 0.8}), ("sector_scale 0.5", {"sector_scale": 0.5})]
+CANDIDATES = [("defaults", {}), ("b0 10, far_spacing 1", {"b0": 10, "far_spacing": 1.0}),
+              ("b0 10", {"b0": 10}), ("far_spacing 1", {"far_spacing": 1.0}),
+              ("lod_split 1.1", {"lod_split": 1.1}), ("near_radius 24", {"near_radius": 24.0}),
+              ("sector_scale 0.5", {"sector_scale": 0.5})]
+"""Settings changed one at a time from the defaults; "b0 10, far_spacing 1" is the
+defaults until 2026-12-25 (the paper's bins)."""
 
 
 def _errors(g, truth, settings, method="ssffao"):
@@ -51,6 +56,9 @@ def main(argv=None):
                     help="also write where ours (defaults) and sparse differ: the receivers "
                          "where ours is worse by more than 2 points, red if too dark, orange "
                          "if too bright; blue where it is better by as much")
+    ap.add_argument("--baselines", action="store_true",
+                    help="also run sparse N=16 with each candidate (not only with the "
+                         "defaults): sparse shares b0, the near field and the schedule")
     ap.add_argument("--time", type=int, default=0, metavar="ROUNDS",
                     help="instead of the errors: time the defaults and each candidate in turn "
                          "(forward, then backward), ROUNDS runs each, process CPU time, with "
@@ -66,6 +74,9 @@ def main(argv=None):
           f"{100 * truth.noise:.3f}%", flush=True)
     rows = [(name, Settings(**{**base, **kw}), "ssffao") for name, kw in CANDIDATES]
     rows.append(("sparse N=16", Settings(**base), "sparse"))
+    if args.baselines:
+        rows += [(f"sparse, {name}", Settings(**{**base, **kw}), "sparse")
+                 for name, kw in CANDIDATES[1:]]
     sampled = {}
     for name, s, method in rows:
         e_a, e5, bias, sec, sampled[name] = _errors(g, truth, s, method)
