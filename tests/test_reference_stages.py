@@ -213,6 +213,25 @@ def test_bins_hold_the_highest_point_and_lod_maxes(views, rng):
             assert np.all(coarse.points[has, k, 1] <= fb[has] + 1e-9)
 
 
+@pytest.mark.parametrize("views", [1, 2])
+@pytest.mark.parametrize("alpha", [0.0, 0.4, 2.0, 2.5])   # 2.0: an odd first bin at B0 = 5
+def test_halving_b0_adds_a_finer_level_below_the_same_bins(rng, views, alpha):
+    """Level ``l + 1`` of a proxy with ``B0 = 5`` is level ``l`` of one with ``B0 = 10``:
+    the same bins hold the same maxima (one view) or supports (two views), so the default
+    ``b0`` 5 changes only what lies below the paper's bins (docs/ALGORITHM.md, Settings)."""
+    g = _stepped_gbuffer(rng)
+    fine = P.build_proxy(g, Settings(b0=5, views=views), alpha).levels
+    paper = P.build_proxy(g, Settings(b0=10, views=views), alpha).levels
+    assert len(fine) >= len(paper)
+    for lv, (f, p) in enumerate(zip(fine[1:], paper)):
+        assert (f.size, f.k0, f.n_bins) == (p.size, p.k0, p.n_bins), lv
+        np.testing.assert_array_equal(f.valid, p.valid)
+        np.testing.assert_array_equal(f.points, p.points)
+        if views == 2:
+            np.testing.assert_array_equal(f.support, p.support)
+        np.testing.assert_allclose(f.sums, p.sums, rtol=1e-12, atol=1e-12)
+
+
 def test_running_sums_and_the_centred_shrinking_window(rng):
     g = _stepped_gbuffer(rng)
     prox = P.build_proxy(g, Settings(b0=4), 0.0)
