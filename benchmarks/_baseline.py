@@ -24,6 +24,14 @@ import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+def in_turn(items, rounds):
+    """``items`` in turn, ``rounds`` times, forward in even rounds and backward in odd ones:
+    a host that drifts during the run then biases no item (A B C, C B A, ...)."""
+    items = list(items)
+    for i in range(rounds):
+        yield from (items if i % 2 == 0 else items[::-1])
+
+
 #: A Python expression: this process's peak resident memory in MiB (Linux).
 VMHWM_MB = "int(open('/proc/self/status').read().split('VmHWM:')[1].split()[0]) / 1024"
 

@@ -38,6 +38,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from _baseline import in_turn  # benchmarks/, the script's folder
+
 ROOT = Path(__file__).resolve().parents[1]
 
 _TEST = """                    if (sum_a * ta + sum_b * tb > cnt * p_t
@@ -220,11 +222,10 @@ def main(argv=None):
             copies[key] = make_variant(n, work)
         trees[n] = copies[key]
     res = {n: [] for n in names}
-    for i in range(args.rounds):
-        for n in (names if i % 2 == 0 else names[::-1]):
-            d = run_variant(n, trees[n], scene, args.size)
-            res[n].append(d)
-            print(f"  {n}: CPU {d['cpu']:.2f} s, wall {d['wall']:.2f} s", flush=True)
+    for n in in_turn(names, args.rounds):
+        d = run_variant(n, trees[n], scene, args.size)
+        res[n].append(d)
+        print(f"  {n}: CPU {d['cpu']:.2f} s, wall {d['wall']:.2f} s", flush=True)
     print(f"\n{scene} {args.size}, ours N=16 far-only, {args.rounds} runs each "
           f"(fresh processes, in turn)\n")
     print("| variant | CPU s per frame (runs) | ns of CPU per far-field sample | far-field "

@@ -49,7 +49,8 @@ from ssffao.fast.combine import ambient_obscurance as fast_ao
 from ssffao.gbuffer import save_gbuffer
 from ssffao.settings import Settings
 
-from _baseline import VMHWM_MB, Case, commit_of, time_tree  # benchmarks/, the script's folder
+# benchmarks/, the script's folder
+from _baseline import VMHWM_MB, Case, commit_of, in_turn, time_tree
 from core_sharing import frames_at_once  # the same folder
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -301,13 +302,12 @@ def main(argv=None):
         # runs of the same work, 4R and R, once differed by 1.35x)
         rads = {"R/4": g.radius / 4, "R": g.radius, "4R": g.radius * 4}
         rad = {k: dict(radius=v, cpu_s=[], wall_s=[]) for k, v in rads.items()}
-        for i in range(args.radius_rounds):
-            for k in (list(rads) if i % 2 == 0 else list(rads)[::-1]):
-                c0 = time.process_time()
-                dt, out = _timed(g, s16.replace(radius=rads[k]))
-                rad[k]["cpu_s"].append(time.process_time() - c0)
-                rad[k]["wall_s"].append(dt)
-                rad[k]["stats"] = out.stats
+        for k in in_turn(rads, args.radius_rounds):
+            c0 = time.process_time()
+            dt, out = _timed(g, s16.replace(radius=rads[k]))
+            rad[k]["cpu_s"].append(time.process_time() - c0)
+            rad[k]["wall_s"].append(dt)
+            rad[k]["stats"] = out.stats
         res["radius_runs"] = rad
         log("  radius: " + ", ".join(f"{k} CPU {sum(v['cpu_s']):.1f} s" for k, v in rad.items()))
         # ours N=16 once more, after the variants: the machine's drift over the run

@@ -28,6 +28,8 @@ from ssffao.evaluation import scene_gbuffer
 from ssffao.fast.combine import ambient_obscurance
 from ssffao.settings import Settings
 
+from _baseline import in_turn  # benchmarks/, the script's folder
+
 CANDIDATES = [("defaults", {}), ("b0 10, far_spacing 1", {"b0": 10, "far_spacing": 1.0}),
               ("b0 10", {"b0": 10}), ("far_spacing 1", {"far_spacing": 1.0}),
               ("lod_split 1.1", {"lod_split": 1.1}), ("near_radius 24", {"near_radius": 24.0}),
@@ -94,12 +96,11 @@ def time_candidates(g, base, rounds):
     stats = {}
     # one warm-up loads the kernels: every candidate runs the same compiled code
     ambient_obscurance(g, Settings(**base))
-    for i in range(rounds):
-        for name, kw in (CANDIDATES if i % 2 == 0 else CANDIDATES[::-1]):
-            c0 = time.process_time()
-            res = ambient_obscurance(g, Settings(**{**base, **kw}))
-            runs[name].append(time.process_time() - c0)
-            stats[name] = res.stats
+    for name, kw in in_turn(CANDIDATES, rounds):
+        c0 = time.process_time()
+        res = ambient_obscurance(g, Settings(**{**base, **kw}))
+        runs[name].append(time.process_time() - c0)
+        stats[name] = res.stats
     ref = sum(runs["defaults"])
     for name, _ in CANDIDATES:
         st = stats[name]
