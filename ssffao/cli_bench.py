@@ -37,6 +37,9 @@ __all__ = ["bench"]
               help="Timed runs per method after the warm-up (the median is reported); 0 times the warm-up run itself.")
 @click.option("--truth-rays", type=click.IntRange(1), default=None,
               help="Rays per receiver and seed of the ground truth.")
+@click.option("--tracer-timed-rays", type=click.IntRange(1), default=None,
+              help="Rays the ray tracer's rate is measured on, at least (the subset is "
+                   "traced again until then; default 4194304).")
 @click.option("--cache", type=click.Path(file_okay=False), default=None,
               help="Cache of G-buffers and references (default: $SSFFAO_CACHE or "
                    "~/.cache/ssffao/data).")
@@ -47,8 +50,8 @@ __all__ = ["bench"]
                    "the ray tracer's time is divided by (default: all cores).")
 @click.option("--list-methods", is_flag=True, help="Print the method grid and exit.")
 @output_options
-def bench(quick, out, scenes, sizes, falloffs, methods, repeats, truth_rays, cache, scaling,
-          threads, list_methods, quiet, no_progress, as_json):
+def bench(quick, out, scenes, sizes, falloffs, methods, repeats, truth_rays, tracer_timed_rays,
+          cache, scaling, threads, list_methods, quiet, no_progress, as_json):
     """Time every method against its error; write tables, a CSV and plots to --out.
 
     Progress lines go to stdout (to stderr with --json, nowhere with --quiet).
@@ -66,7 +69,8 @@ def bench(quick, out, scenes, sizes, falloffs, methods, repeats, truth_rays, cac
         config = config_from_options("quick" if quick else "full", scenes=scenes, sizes=sizes,
                                      falloffs=falloffs, methods=methods, repeats=repeats,
                                      cache=cache, scaling=scaling, truth_rays=truth_rays,
-                                     run_threads=threads)
+                                     run_threads=threads,
+                                     tracer_timed_rays=tracer_timed_rays)
     except (TypeError, ValueError) as exc:
         raise click.ClickException(str(exc)) from None
     if o.quiet:

@@ -54,9 +54,20 @@ _MISS = 1e36
 
 @dataclass
 class TraceStats:
+    """What :func:`trace_ao` traced and how long it took.
+
+    ``seconds`` is its whole wall time (the scene's build included); with one process,
+    ``setup_seconds`` is the build of the Embree scene and its BVH alone and
+    ``trace_seconds`` the rays alone (with the falloff applied to their hits), so a
+    tracer's rate can be measured without its per-frame cost (NaN with several
+    processes, whose builds overlap their tracing).
+    """
+
     rays: int = 0
     seconds: float = 0.0
     processes: int = 1
+    setup_seconds: float = math.nan
+    trace_seconds: float = math.nan
 
     @property
     def rays_per_second(self):
@@ -122,6 +133,9 @@ def _init_worker(vertices, faces, sheet=None):
     _SCENE = rtcs.EmbreeScene()
     TriangleMesh(_SCENE, np.ascontiguousarray(vertices, np.float32),
                  np.ascontiguousarray(faces, np.int32))
+    # one ray commits the scene: the BVH is built here, not inside the first chunk
+    _SCENE.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, -1.0]], np.float32),
+               query="DISTANCE")
     _SHEET = sheet
 
 
@@ -220,8 +234,11 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
 
     if processes == 1:
         _init_worker(vertices, faces, sheet)
+        t1 = time.perf_counter()
+        stats.setup_seconds = t1 - t0
         for ci, dist in map(_trace_chunk, chunks):
             take(ci, dist)
+        stats.trace_seconds = time.perf_counter() - t1
     else:
         ctx = mp.get_context("spawn")
         with ProcessPoolExecutor(processes, mp_context=ctx, initializer=_init_worker,

@@ -17,7 +17,8 @@ buy per millisecond? For every scene, size and falloff it
    median time; ratios to "ours N=16" and "mipmap N=16" of the same run are reported
    beside the absolute times, since they survive a noisy machine better;
 3. times the ray-traced alternatives (16, 64, 256 rays per pixel) on the subset, in one
-   process, and extrapolates to the full frame (see :func:`time_raytrace`).
+   process: their full-frame time is their per-frame cost plus the frame's rays at their
+   measured rate (see :func:`time_raytrace`).
 
 :func:`run_benchmark` writes ``results.csv``, ``results.md`` (tables in the paper's form),
 Pareto plots of time against ``e_A``, error images of one scene, and the scaling checks

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from .. import validation as V
 from ..evaluation import PROCEDURAL_SCENES, scene_names
 from ..falloff import make_falloff
+from .timing import TIMED_RAYS
 from .methods import BASELINE, FULL_METHODS, QUICK_METHODS, SECOND_BASELINE, select_methods
 
 #: the real scenes of the full benchmark, used when present
@@ -65,8 +66,11 @@ class BenchConfig:
         Worker processes of the ground-truth tracer (default: all cores).
     run_threads : int or None
         Numba threads of every timed run but the thread check (default: Numba's, all
-        cores); the ray tracer's extrapolated time is divided by it instead of the core
+        cores); the ray tracer's full-frame time is divided by it instead of the core
         count, so both sides get the same cores.
+    tracer_timed_rays : int
+        Rays the ray tracer's rate is measured on, at least
+        (:func:`~ssffao.bench.timing.time_raytrace`: the subset is traced again until then).
     """
 
     mode: str = "quick"
@@ -91,6 +95,7 @@ class BenchConfig:
     cache: str | None = None
     processes: int | None = None
     run_threads: int | None = None
+    tracer_timed_rays: int = TIMED_RAYS
 
     def __post_init__(self):
         if self.repeats < 0 or self.scaling_repeats < 1:
@@ -104,6 +109,7 @@ class BenchConfig:
             make_falloff(name, 1.0)
         if self.run_threads is not None:
             V.integer(self.run_threads, "run_threads", lo=1)
+        V.integer(self.tracer_timed_rays, "tracer_timed_rays", lo=1)
 
     def replace(self, **changes) -> "BenchConfig":
         """A copy with some fields changed."""
@@ -153,7 +159,8 @@ def parse_sizes(text: str) -> tuple:
 
 def config_from_options(mode: str = "quick", *, scenes=None, sizes=None, falloffs=None,
                         methods=None, repeats=None, cache=None, scaling=None,
-                        truth_rays=None, run_threads=None) -> BenchConfig:
+                        truth_rays=None, run_threads=None,
+                        tracer_timed_rays=None) -> BenchConfig:
     """A :class:`BenchConfig` from command-line style options (comma-separated strings
     or sequences; None keeps the mode's default). ``scenes="all"`` takes every scene
     found; ``methods`` are names of :data:`FULL_METHODS` (``"ours*"`` patterns allowed).
@@ -191,6 +198,8 @@ def config_from_options(mode: str = "quick", *, scenes=None, sizes=None, falloff
         changes["cache"] = str(cache)
     if scaling is not None:
         changes["scaling"] = bool(scaling)
+    if tracer_timed_rays is not None:
+        changes["tracer_timed_rays"] = tracer_timed_rays
     if truth_rays is not None:
         changes["truth_rays"] = int(truth_rays)
     if run_threads is not None:

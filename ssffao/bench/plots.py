@@ -59,7 +59,7 @@ def _pareto_plots(result, out):
                 ax.scatter([], [], color=c, s=18, label=fam,
                            marker="^" if fam == "ray-traced" else "o")
         ax.set_xscale("log")
-        ax.set_xlabel("ms per frame (median; ray-traced: extrapolated, triangles)")
+        ax.set_xlabel("ms per frame (median; ray-traced: from its rate, triangles)")
         ax.set_ylabel("e_A (%)")
         ax.set_ylim(bottom=0)
         ax.grid(True, which="both", alpha=0.3)

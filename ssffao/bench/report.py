@@ -80,10 +80,12 @@ def _markdown(result: BenchResult, out: Path) -> str:
         "inflated by up to about the noise. The CSV also has the bias (mean of AO - AO_true "
         "in visibility; negative = too dark), the largest error, and e_A's standard error "
         "over the subset.", "",
-        "Ray-traced rows: timed in one process on the subset (and on every fourth receiver "
-        "of it, to separate the per-frame mesh/BVH cost), extrapolated to the frame's "
-        "receivers and divided by the core count (perfect scaling assumed, favouring the "
-        "tracer); their error is measured on the subset against the ground truth, with a "
+        "Ray-traced rows: the tracer's rate is measured in one process on the subset, "
+        f"traced again until at least {cfg.tracer_timed_rays} rays, with its per-frame "
+        "cost (sheet mesh, normals, BVH) timed apart; the full frame is that cost plus the "
+        "frame's receivers times the rays at that rate, divided by the core count (perfect "
+        "scaling assumed, favouring the tracer). The CSV has the rate and the per-frame "
+        "cost. Their error is measured on the subset against the ground truth, with a "
         "seed of their own.", "",
     ]
     lines += ["## Ground truth", "",
@@ -111,7 +113,7 @@ def _markdown(result: BenchResult, out: Path) -> str:
                           [f"{100 * r['e_A']:.2f}", f"{100 * r['e_5']:.1f}",
                            _fmt_ms(r["ms"]) + ("*" if r["extrapolated"] else "")])
             lines.append(f"| {m} | " + " | ".join(cells) + " |")
-        lines += ["", "\\* extrapolated from the subset.", "",
+        lines += ["", "\\* from the tracer's measured rate (see above).", "",
                   f"Time ratios ({size}, {falloff}): ms / ms of ours N=16 and of mipmap N=16 "
                   "in the same run, and their geometric means over the scenes.", "",
                   "| method | " + " | ".join(here) + " | geo. mean x ours16 | "

@@ -21,18 +21,19 @@ from .plots import _image_writer
 from .report import _write_outputs
 from .scaling import _scaling, _size_label
 from .targets import check_targets
-from .timing import STAT_COLUMNS, _execute, _median_ms, _rounds
+from .timing import STAT_COLUMNS, TIMED_RAYS, _execute, _median_ms, _rounds
 from .truth import ground_truth
 
 
-def _bench_case(gbuffer, falloff, truth, methods, repeats, *, log, images=None, cores=None):
+def _bench_case(gbuffer, falloff, truth, methods, repeats, *, log, images=None, cores=None,
+                timed_rays=TIMED_RAYS):
     """Warm-up run of every method (errors), then ``repeats`` interleaved timed rounds.
     Returns one row dict per method."""
     rows = {}
     runs = {}
     for m in methods:
         run = _execute(m, gbuffer, falloff, truth, keep_frame=images is not None,
-                       cores=cores)
+                       cores=cores, timed_rays=timed_rays)
         err = error_summary(1 - truth.values, 1 - run.values)
         se = float(np.std(np.abs(run.values - truth.values)) / math.sqrt(len(truth.values)))
         rows[m.name] = dict(method=m.name, family=m.family, e_A=err["e_A"], e_5=err["e_5"],
@@ -49,7 +50,8 @@ def _bench_case(gbuffer, falloff, truth, methods, repeats, *, log, images=None, 
             f"(warm-up {run.seconds * 1e3:9.1f} ms)")
     for order in _rounds(methods, repeats):
         for m in order:
-            runs[m.name].append(_execute(m, gbuffer, falloff, truth, cores=cores).seconds)
+            runs[m.name].append(_execute(m, gbuffer, falloff, truth, cores=cores,
+                                         timed_rays=timed_rays).seconds)
     for m in methods:
         # repeats = 0: the warm-up run is the only timing (kernels load from the on-disk
         # cache, so after the first case it is a warm run; the first case pays the load)
@@ -151,7 +153,8 @@ def _run(config: BenchConfig, out, log) -> BenchResult:
                     images = _image_writer(out / "errors", scene, g, truth, machine)
                     image_done = True
                 for r in _bench_case(g, f, truth, config.methods, config.repeats, log=log,
-                                     images=images, cores=config.run_threads):
+                                     images=images, cores=config.run_threads,
+                                     timed_rays=config.tracer_timed_rays):
                     rows.append(dict(scene=scene, size=_size_label(size), falloff=fname,
                                      radius=radius, **r))
     targets = check_targets(rows)

@@ -1,4 +1,4 @@
-"""Timing one method: a fast-path run, the ray tracer's extrapolated full-frame time,
+"""Timing one method: a fast-path run, the ray tracer's full-frame time from its rate,
 interleaved rounds and their median."""
 
 from __future__ import annotations
@@ -25,60 +25,76 @@ STAT_COLUMNS = ("receivers", "sky_pixels_skipped", "near_samples", "far_samples"
 @dataclass
 class _Run:
     values: np.ndarray          # obscurance at the truth subset
-    seconds: float              # (extrapolated) full-frame wall time
+    seconds: float              # full-frame wall time (ray tracer: from its rate)
     stats: dict
     frame: np.ndarray | None = None  # full inner obscurance (fast methods)
 
 
-def time_raytrace(gbuffer: GBuffer, falloff: Falloff, rays: int, rows, cols, *,
-                  seed: int = 1000, cores: int | None = None):
-    """Time the screen-space ray tracer on a subset and extrapolate to the full frame.
+#: rays the tracer's rate is measured on, at least (the subset is traced again until then)
+TIMED_RAYS = 1 << 22
 
-    The tracer runs in one process on the subset and on every fourth receiver of it; a line
-    ``t = a + b n`` through both times separates the per-frame cost ``a`` (sheet mesh and
-    BVH) from the per-receiver cost ``b``. The full-frame estimate is
-    ``a + b N / cores`` for the frame's ``N`` receivers (``cores``: all of them unless
-    given): perfect scaling over the cores is assumed, which favours the ray tracer.
+
+def time_raytrace(gbuffer: GBuffer, falloff: Falloff, rays: int, rows, cols, *,
+                  seed: int = 1000, cores: int | None = None, timed_rays: int = TIMED_RAYS):
+    """Time the screen-space ray tracer and estimate its full-frame time from its measured
+    rate.
+
+    The tracer runs in one process on the subset (its obscurance there is the method's
+    values), then on the subset repeated (the same receivers, other ray streams) until at
+    least ``timed_rays`` rays have been traced in all. Each run's clock separates its
+    per-frame cost (the sheet mesh, the normals, the Embree scene and its BVH: everything
+    but the rays) from its rays (:class:`~ssffao.raytrace.TraceStats`). The full-frame
+    estimate is
+
+        seconds = a + N rays / (r cores)
+
+    with ``a`` the smaller per-frame cost of the runs (the mesh is the whole frame's in
+    each run), ``r`` the rays per second over all timed rays, ``N`` the frame's receivers
+    and ``cores`` all of them unless given: perfect scaling over the cores is assumed,
+    which favours the tracer.
 
     Returns
     -------
     values : ndarray
         Obscurance at the subset (seed ``seed``, distinct from the ground truth's).
     seconds : float
-        Extrapolated full-frame time.
+        Estimated full-frame time.
     stats : dict
-        ``rays_per_second`` (one process), ``fixed_seconds`` (``a``), ``receivers_timed``
-        and ``receivers`` (``N``).
+        ``rays_per_second`` (one process), ``fixed_seconds`` (``a``), ``rays_timed``,
+        ``receivers_timed`` (of the first run) and ``receivers`` (``N``).
     """
     from ..raytrace import screen_space_reference
     rows, cols = np.asarray(rows), np.asarray(cols)
     n = len(rows)
-    t0 = time.perf_counter()
-    values = screen_space_reference(gbuffer, falloff, rays=rays, seed=seed,
-                                    pixels=(rows, cols), processes=1)
-    t_all = time.perf_counter() - t0
-    q = len(rows[::4])
-    a, b = 0.0, t_all / n
-    if q >= 16:
+
+    def traced(r, c, s):
         t0 = time.perf_counter()
-        screen_space_reference(gbuffer, falloff, rays=rays, seed=seed,
-                               pixels=(rows[::4], cols[::4]), processes=1)
-        t_q = time.perf_counter() - t0
-        if t_all > t_q:
-            b = (t_all - t_q) / (n - q)
-            a = max(0.0, t_all - b * n)
+        v, st = screen_space_reference(gbuffer, falloff, rays=rays, seed=s, pixels=(r, c),
+                                       processes=1, return_stats=True)
+        return v, time.perf_counter() - t0 - st.trace_seconds, st
+
+    values, fixed, st = traced(rows, cols, seed)
+    rays_timed, trace_s = st.rays, st.trace_seconds
+    if 0 < rays_timed < timed_rays:
+        k = -(-(timed_rays - rays_timed) // rays_timed)
+        _, fixed_k, st = traced(np.tile(rows, k), np.tile(cols, k), seed + 1)
+        fixed = min(fixed, fixed_k)
+        rays_timed += st.rays
+        trace_s += st.trace_seconds
+    rate = rays_timed / trace_s if trace_s > 0 else float("inf")
     full = int(np.isfinite(gbuffer.depth[gbuffer.inner]).sum())
-    seconds = a + b * full / (cores or os.cpu_count() or 1)
-    return values, seconds, {"rays_per_second": rays / b, "fixed_seconds": a,
-                             "receivers_timed": n, "receivers": full}
+    seconds = fixed + full * rays / (rate * (cores or os.cpu_count() or 1))
+    return values, seconds, {"rays_per_second": rate, "fixed_seconds": fixed,
+                             "rays_timed": rays_timed, "receivers_timed": n,
+                             "receivers": full}
 
 
 def _execute(method: BenchMethod, gbuffer, falloff: Falloff, truth: GroundTruth,
-             keep_frame=False, cores=None) -> _Run:
+             keep_frame=False, cores=None, timed_rays=TIMED_RAYS) -> _Run:
     if method.kind == "raytrace":
         values, seconds, stats = time_raytrace(gbuffer, falloff, method.rays, truth.rows,
                                                truth.cols, seed=1000 + method.rays,
-                                               cores=cores)
+                                               cores=cores, timed_rays=timed_rays)
         return _Run(values, seconds, stats)
     from ..fast.combine import ambient_obscurance
     s = method.settings(falloff.name, falloff.radius)
