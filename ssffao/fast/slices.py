@@ -823,7 +823,8 @@ def _slice_weights(cam, us, vs, n, k, out):
         c1 = p0z * p1x - p0x * p1z
         c2 = p0x * p1y - p0y * p1x
         cr = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-        out[i] = math.atan2(cr, p0x * p1x + p0y * p1y + p0z * p1z)
+        # cr >= 0: the upper half-plane's atan2, within a few ulp of the C library's
+        out[i] = _atan2_upper(cr, p0x * p1x + p0y * p1y + p0z * p1z)
 
 
 @numba.njit(**JIT)
