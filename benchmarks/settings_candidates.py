@@ -26,6 +26,7 @@ import numpy as np
 from ssffao.bench.truth import ground_truth
 from ssffao.evaluation import scene_gbuffer
 from ssffao.fast.combine import ambient_obscurance
+from ssffao.metrics import error_summary
 from ssffao.settings import Settings
 
 from _baseline import in_turn  # benchmarks/, the script's folder
@@ -43,9 +44,8 @@ def _errors(g, truth, settings, method="ssffao"):
     res = ambient_obscurance(g, settings, method=method)
     seconds = time.perf_counter() - t0
     a = res.obscurance[truth.rows, truth.cols]
-    e = np.abs(a - truth.values)
-    return (100 * e.mean(), 100 * (e < 0.05).mean(), 100 * (a - truth.values).mean(), seconds,
-            a)
+    err = error_summary(truth.values, a)         # in A: a positive bias is too dark
+    return 100 * err["e_A"], 100 * err["e_5"], 100 * err["bias"], seconds, a
 
 
 def main(argv=None):
