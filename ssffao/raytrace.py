@@ -206,6 +206,7 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
     moment = np.zeros((m, 3))
     stats = TraceStats(rays=m * rays)
     if m == 0:
+        stats.setup_seconds = stats.trace_seconds = 0.0     # nothing built, nothing traced
         return (out, moment, stats) if bent else (out, stats)
     per_chunk = max(1, rays_per_call // rays)
     if deltas is None:

@@ -72,3 +72,11 @@ def test_tracer_time_is_per_frame_cost_plus_frame_rays_at_the_rays_rate(boxes, m
     assert st["rays_per_second"] == pytest.approx(1000.0)
     assert st["fixed_seconds"] == pytest.approx(2.0)
     assert seconds == pytest.approx(2.0 + st["receivers"] * 8 / (1000.0 * 4))
+
+
+def test_tracer_time_of_no_receivers_is_its_per_frame_cost(boxes):
+    g, f, _, _ = boxes
+    empty = np.zeros(0, np.int64)
+    values, seconds, st = time_raytrace(g, f, 8, empty, empty, timed_rays=100)
+    assert values.shape == (0,) and st["rays_timed"] == 0
+    assert np.isfinite(seconds) and seconds == pytest.approx(st["fixed_seconds"])
