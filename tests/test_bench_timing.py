@@ -80,3 +80,11 @@ def test_tracer_time_of_no_receivers_is_its_per_frame_cost(boxes):
     values, seconds, st = time_raytrace(g, f, 8, empty, empty, timed_rays=100)
     assert values.shape == (0,) and st["rays_timed"] == 0
     assert np.isfinite(seconds) and seconds == pytest.approx(st["fixed_seconds"])
+
+
+def test_tracer_timed_rays_is_an_option_and_must_be_positive():
+    from ssffao.bench import config_from_options, quick_config
+    assert quick_config().tracer_timed_rays == timing.TIMED_RAYS
+    assert config_from_options("quick", tracer_timed_rays="5000").tracer_timed_rays == 5000
+    with pytest.raises(ValueError, match="tracer_timed_rays"):
+        quick_config(tracer_timed_rays=0)

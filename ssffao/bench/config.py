@@ -9,8 +9,8 @@ from dataclasses import dataclass
 from .. import validation as V
 from ..evaluation import PROCEDURAL_SCENES, scene_names
 from ..falloff import make_falloff
-from .timing import TIMED_RAYS
 from .methods import BASELINE, FULL_METHODS, QUICK_METHODS, SECOND_BASELINE, select_methods
+from .timing import TIMED_RAYS
 
 #: the real scenes of the full benchmark, used when present
 FULL_SCENES = PROCEDURAL_SCENES + ("sponza", "sibenik", "conference", "srtm-terrain")
@@ -199,7 +199,7 @@ def config_from_options(mode: str = "quick", *, scenes=None, sizes=None, falloff
     if scaling is not None:
         changes["scaling"] = bool(scaling)
     if tracer_timed_rays is not None:
-        changes["tracer_timed_rays"] = tracer_timed_rays
+        changes["tracer_timed_rays"] = int(tracer_timed_rays)
     if truth_rays is not None:
         changes["truth_rays"] = int(truth_rays)
     if run_threads is not None:
