@@ -31,10 +31,15 @@ near field is part of the method, not an option of the proxy."""
 PLANE_TOLERANCE_DEFAULT = {
     ("dense", 1): 1e-9,
     ("sparse", 1): 1e-9,
-    ("ssffao", 1): 1e-3,
+    ("ssffao", 1): 3e-3,
     ("ssffao", 2): 3e-3,
     ("mipmap", 1): 1.5e-2,
 }
-"""The same with the default :class:`~ssffao.settings.Settings` (N = 16, near radius 16 px,
-tilt 15 degrees for two views), measured with B0 = 10 and far spacing 1: 2.2e-4 (one
-view), 1.1e-3 (two views), 6.6e-3 (mipmap)."""
+"""The same with the default :class:`~ssffao.settings.Settings` (N = 16, B0 = 5, far
+spacing 0.8, near radius 16 px, tilt 15 degrees for two views), measured by
+``tests/property/plane_sweep.py 1000``: 1.2e-3 (one view), 1.0e-3 (two views), 1.7e-3
+(mipmap). With the bins of B0 = 10 and far spacing 1 (the defaults until 2026-12-25) the
+same sweep of 300 planes gave 2.2e-4, 1.1e-3 and 6.6e-3; the shorter first bins raise the
+one-view figure (one plane of a later search: 8.2e-4 with B0 = 5, 5.4e-4 with B0 = 10).
+One view's bound is that of :data:`PLANE_TOLERANCE`, whose near fields of 8-16 px include
+the defaults'."""
