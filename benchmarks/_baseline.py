@@ -52,13 +52,18 @@ out = {"module": module, "cases": {}}
 for case in spec["cases"]:
     s = Settings(radius=spec["radius"], **case["settings"])
     ambient_obscurance(g, s, method=case["method"])    # warm-up: kernels from the cache
-    runs = []
+    runs, stages = [], []
     for _ in range(case["repeats"]):
         t = time.perf_counter()
         res = ambient_obscurance(g, s, method=case["method"])
         runs.append(time.perf_counter() - t)
+        stages.append((getattr(res, "stats", None) or {}).get("seconds"))
     out["cases"][case["name"]] = dict(median_s=statistics.median(runs), runs_s=runs,
                                       mean_a=float(res.obscurance.mean()))
+    if all(isinstance(st, dict) for st in stages):
+        # the stage clocks of the fast path's stats, where the tree has them
+        out["cases"][case["name"]]["stages"] = {
+            k: statistics.median(st[k] for st in stages) for k in stages[0]}
     if case["name"] in spec["save_ao"]:
         np.save(spec["save_ao"][case["name"]], res.obscurance)
     print(case["name"], runs, file=sys.stderr, flush=True)
@@ -87,7 +92,8 @@ def time_tree(tree, gbuffer_path, radius: float, cases, *, cache_dir=None,
     compiles); None leaves the environment's. ``save_ao``: ``{case name: path}``, where
     that case's obscurance is saved (``.npy``). Returns ``{"module": the file imported,
     "peak_rss_mb": the child's VmHWM, "cases": {name: {"median_s", "runs_s",
-    "mean_a"}}}``; a child that fails, or imports another tree's ``ssffao``, raises
+    "mean_a", and "stages" (the median of each of ``stats["seconds"]``' stage clocks)
+    where the tree's result has them}}}``; a child that fails, or imports another tree's ``ssffao``, raises
     ``RuntimeError`` with its error output."""
     tree = Path(tree).resolve()
     if not (tree / "ssffao" / "__init__.py").is_file():

@@ -46,7 +46,13 @@ _STUB = {
             if method == "broken":
                 raise ValueError("stub: no such method")
             a = s.directions / 100 + (0.5 if s.far_only else 0.0) + (0.1 if method == "mipmap" else 0.0)
-            return types.SimpleNamespace(obscurance=np.full(g.shape, a))
+            if method == "mipmap":          # a tree whose result has no stage clocks
+                return types.SimpleNamespace(obscurance=np.full(g.shape, a))
+            CALLS.append(1)
+            seconds = {"setup": 0.01 * len(CALLS), "sampling": 1.0 / len(CALLS)}
+            return types.SimpleNamespace(obscurance=np.full(g.shape, a),
+                                         stats={"seconds": seconds})
+        CALLS = []
     """,
 }
 
@@ -78,6 +84,10 @@ def test_the_child_times_the_given_tree(stub_tree, tmp_path, monkeypatch):
     assert out["cases"]["far"]["mean_a"] == pytest.approx(0.58)
     assert out["cases"]["mip"]["mean_a"] == pytest.approx(0.26)
     np.testing.assert_array_equal(np.load(tmp_path / "far.npy"), np.full((3, 4), 0.58))
+    # the stage clocks: medians of the timed runs (calls 2-4 of ours: the first warms up)
+    assert out["cases"]["ours"]["stages"] == pytest.approx({"setup": 0.03, "sampling": 1 / 3})
+    assert out["cases"]["far"]["stages"] == pytest.approx({"setup": 0.06, "sampling": 1 / 6})
+    assert "stages" not in out["cases"]["mip"]
 
 
 def test_peak_memory_is_the_childs_own(stub_tree, tmp_path):
