@@ -18,7 +18,8 @@ Everything in one process and one run, so that the ratios hold on a noisy machin
    the warm kernel cache (imports, load, compute, write), and its peak resident memory.
 7. ``--baseline DIR``: a git worktree of an earlier commit (the one a speed-up is measured
    against), timed in a child process in the same run (ours and mipmap, full and
-   far-only), so that every ratio is between two runs on one machine at one time. The
+   far-only, and ours' stage clocks beside this commit's), so that every ratio is between
+   two runs on one machine at one time. The
    child is ``benchmarks/_baseline.py``'s, which ``baseline_ab.py`` uses too.
 8. Far field alone, the skips on and off, the linear falloff (each beside a run of ours
    N=16), the radius at R/4, R and 4R (in turn, ``--radius-rounds`` runs each, compared by
