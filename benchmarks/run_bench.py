@@ -36,6 +36,8 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=None, help="timed runs after the warm-up")
     ap.add_argument("--truth-rays", type=int, default=None,
                     help="rays per receiver and seed of the ground truth")
+    ap.add_argument("--tracer-timed-rays", type=int, default=None,
+                    help="rays the ray tracer's rate is measured on, at least")
     ap.add_argument("--cache", default=None, help="G-buffer and reference cache folder")
     ap.add_argument("--no-scaling", action="store_true", help="skip the scaling checks")
     ap.add_argument("--list-methods", action="store_true", help="print the grid and exit")
@@ -49,7 +51,8 @@ def main(argv=None):
         config = config_from_options(args.mode, scenes=args.scenes, sizes=args.sizes,
                                      falloffs=args.falloffs, methods=args.methods,
                                      repeats=args.repeats, cache=args.cache,
-                                     scaling=not args.no_scaling, truth_rays=args.truth_rays)
+                                     scaling=not args.no_scaling, truth_rays=args.truth_rays,
+                                     tracer_timed_rays=args.tracer_timed_rays)
     except (TypeError, ValueError) as exc:
         ap.error(str(exc))
     run_benchmark(config, args.out, log=lambda line: print(line, flush=True))
