@@ -91,10 +91,10 @@ def time_tree(tree, gbuffer_path, radius: float, cases, *, cache_dir=None,
     ``SSFFAO_KERNEL_CACHE``; keep one per tree between runs, so that only the first run
     compiles); None leaves the environment's. ``save_ao``: ``{case name: path}``, where
     that case's obscurance is saved (``.npy``). Returns ``{"module": the file imported,
-    "peak_rss_mb": the child's VmHWM, "cases": {name: {"median_s", "runs_s",
-    "mean_a", and "stages" (the median of each of ``stats["seconds"]``' stage clocks)
-    where the tree's result has them}}}``; a child that fails, or imports another tree's ``ssffao``, raises
-    ``RuntimeError`` with its error output."""
+    "peak_rss_mb": the child's VmHWM, "cases": {name: {"median_s", "runs_s", "mean_a",
+    and "stages" (the median of each of ``stats["seconds"]``' stage clocks) where the
+    tree's result has them}}}``; a child that fails, or imports another tree's
+    ``ssffao``, raises ``RuntimeError`` with its error output."""
     tree = Path(tree).resolve()
     if not (tree / "ssffao" / "__init__.py").is_file():
         raise RuntimeError(f"{tree} has no ssffao package (give the root of a checkout)")

@@ -407,18 +407,18 @@ def markdown(r) -> str:
     tot = sum(r["stages"].values())
     # the starting commit's stage clocks, from the same run's child (where it has them)
     base = (r.get("baseline") or {}).get("methods", {}).get("ours N=16", {}).get("stages")
+    head, rule = "| stage | s (median) | share |", "|---|---|---|"
     if base:
-        lines += [f"| stage | s (median) | share | starting commit `{r['baseline']['commit']}` "
-                  "s (same run) | speed-up |", "|---|---|---|---|---|"]
-        for k, v in r["stages"].items():
+        head += f" starting commit `{r['baseline']['commit']}` s (same run) | speed-up |"
+        rule += "---|---|"
+    lines += [head, rule]
+    for k, v in r["stages"].items():
+        row = f"| {k} | {v:.2f} | {100 * v / tot:.0f}% |"
+        if base:
             then = base.get(k)
-            lines.append(f"| {k} | {v:.2f} | {100 * v / tot:.0f}% | "
-                         + ("- | - |" if then is None else
-                            f"{then:.2f} | {then / v:.2f}x |" if v > 0 else f"{then:.2f} | - |"))
-    else:
-        lines += ["| stage | s (median) | share |", "|---|---|---|"]
-        for k, v in r["stages"].items():
-            lines.append(f"| {k} | {v:.2f} | {100 * v / tot:.0f}% |")
+            row += (" - | - |" if then is None else
+                    f" {then:.2f} | " + (f"{then / v:.2f}x |" if v > 0 else "- |"))
+        lines.append(row)
     lines += [
         "",
         f"Per receiver and direction: {_per(st, 'near_samples', 16):.1f} near-field samples, "
