@@ -136,11 +136,32 @@ def _init_worker(vertices, faces, sheet=None):
     # one ray commits the scene: the BVH is built here, not inside the first chunk
     _SCENE.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, -1.0]], np.float32),
                query="DISTANCE")
-    _SHEET = sheet
+    _SHEET = None if sheet is None else _SheetProbe(*sheet)
+
+
+class _SheetProbe:
+    """The inside test of one worker: :func:`_inside_sheet` by the Numba kernel
+    :func:`ssffao.fast.sheet.behind_sheet` (the same answers, bit for bit; the NumPy
+    version took about 40% of Embree's time per ray)."""
+
+    def __init__(self, depth, camera):
+        from .fast.constants import camera_constants
+        from .fast.sheet import kernel_sheet, sheet_constants
+        self.cam = camera_constants(camera)
+        self.q = kernel_sheet(depth, camera.is_perspective)    # kept alive for sh
+        self.sh = sheet_constants(self.q, camera.is_perspective)
+
+    def __call__(self, points):
+        from .fast.sheet import behind_sheet
+        out = np.empty(len(points), bool)
+        behind_sheet(self.sh, self.cam, np.ascontiguousarray(points, np.float64), out)
+        return out
 
 
 def _inside_sheet(points, depth, camera):
-    """True where view-space ``points`` lie behind the sheet (inside the solid)."""
+    """True where view-space ``points`` lie behind the sheet (inside the solid): their
+    linear depth beyond the sheet's at their projection (the definition, in NumPy; the
+    workers run :class:`_SheetProbe`)."""
     from .geometry import sample_sheet
     u, v, d = camera.project(points)
     return d > sample_sheet(depth, camera, u, v)
@@ -164,7 +185,7 @@ def _trace_chunk(args):
     if _SHEET is not None:
         delta = np.repeat(deltas, n_rays)
         probe = orig + delta[:, None] * dirs
-        inside = _inside_sheet(probe, *_SHEET)
+        inside = _SHEET(probe)
         # a hit closer than delta that the inside test does not confirm is a precision
         # artefact (the origin lies in the plane of a skirt or bridging triangle through
         # its own view ray): trace again from the probe point

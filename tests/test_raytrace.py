@@ -133,3 +133,37 @@ def test_bad_input_is_named():
         screen_space_reference(g, f, pixels=([100], [0]))
     with pytest.raises(ValueError, match="mesh_view"):
         object_space_reference(g, (np.zeros((3, 2)), np.zeros((1, 3))), f)
+
+
+@pytest.mark.parametrize("kind", ["perspective", "orthographic"])
+def test_the_workers_inside_test_is_the_numpy_definition(kind, rng):
+    """The tracer's workers test their probe points with a Numba kernel; it must answer
+    exactly as the NumPy definition (projection, then the sheet sampler's rules: edges,
+    vertices, sky, outside the hull) on points placed on and near those cases."""
+    from ssffao.camera import OrthographicCamera, PerspectiveCamera
+    from ssffao.constants import HULL_TOL
+    from ssffao.raytrace import _SheetProbe, _inside_sheet
+    h, w = 23, 31
+    cam = (PerspectiveCamera(40.0, 37.0, w / 2, h / 2) if kind == "perspective"
+           else OrthographicCamera(0.1, 0.12, w / 2, h / 2))
+    yy, xx = np.mgrid[0:h, 0:w]
+    depth = 5.0 + np.sin(xx / 3.0) + 0.5 * np.cos(yy / 2.0) + rng.uniform(0, 0.3, (h, w))
+    depth[rng.uniform(size=(h, w)) < 0.08] = np.inf          # scattered sky pixels
+    n = 20000
+    u = rng.uniform(-1.0, w + 1.0, n)
+    v = rng.uniform(-1.0, h + 1.0, n)
+    lattice = rng.integers(0, 4, n)                          # 1: column, 2: row, 3: vertex
+    snap = rng.choice([0.0, HULL_TOL, -HULL_TOL, 0.999 * HULL_TOL, 1.001 * HULL_TOL], n)
+    u = np.where(lattice % 2 == 1, np.floor(u) + 0.5 + snap, u)
+    v = np.where(lattice >= 2, np.floor(v) + 0.5 + snap[::-1], v)
+    dia = rng.uniform(size=n) < 0.1                           # on a main diagonal
+    v = np.where(dia, u - rng.integers(-h, w, n) + snap, v)
+    from ssffao.geometry import sample_sheet
+    d_sheet = sample_sheet(depth, cam, u, v)
+    d = np.where(np.isfinite(d_sheet), d_sheet, 5.0) * rng.choice(
+        [1.0, 1 - 1e-12, 1 + 1e-12, 0.9, 1.1], n)              # on, just off and off the sheet
+    points = cam.unproject(u, v, d)
+    want = _inside_sheet(points, depth, cam)
+    got = _SheetProbe(depth, cam)(points)
+    assert want.any() and not want.all()
+    np.testing.assert_array_equal(got, want)

@@ -19,7 +19,7 @@ from ..constants import HULL_TOL
 from .config import IR_INLINE, JIT
 from .memory import address, load_f64
 
-__all__ = ["SheetC", "kernel_sheet", "sheet_constants", "sample_sheet", "on_hull"]
+__all__ = ["SheetC", "kernel_sheet", "sheet_constants", "sample_sheet", "on_hull", "behind_sheet"]
 
 SheetC = namedtuple("SheetC", [
     "q",         # address of the (h, w) float64 sheet parameter, row-major
@@ -120,3 +120,35 @@ def sample_sheet(sh, u, v):
     if sh.persp:
         return 1.0 / qs
     return qs
+
+
+@numba.njit(**JIT)
+def behind_sheet(sh, cam, points, out):
+    """``out[i]``: view-space point ``points[i]`` lies behind the sheet ``sh`` (its linear
+    depth beyond the sheet's at its projection; ``False`` over sky and outside the hull).
+
+    :func:`ssffao.raytrace._inside_sheet` in Numba: the projection of
+    :meth:`ssffao.camera.Camera.project` and :func:`sample_sheet`, with the same
+    operations in the same order, so the answers are the same bit for bit.
+
+    Parameters
+    ----------
+    sh : SheetC
+        The sheet (:func:`sheet_constants` of :func:`kernel_sheet`).
+    cam : CameraC
+        The camera (:func:`~ssffao.fast.constants.camera_constants`).
+    points : (m, 3) float64
+        View-space points (view units).
+    out : (m,) bool
+        Out: the test per point.
+    """
+    for i in range(points.shape[0]):
+        x, y, z = points[i, 0], points[i, 1], points[i, 2]
+        d = -z
+        if cam.persp:
+            u = cam.cx + cam.fx * x / d
+            v = cam.cy - cam.fy * y / d
+        else:
+            u = cam.cx + x / cam.sx
+            v = cam.cy - y / cam.sy
+        out[i] = d > sample_sheet(sh, u, v)
