@@ -88,3 +88,7 @@ def test_tracer_timed_rays_is_an_option_and_must_be_positive():
     assert config_from_options("quick", tracer_timed_rays="5000").tracer_timed_rays == 5000
     with pytest.raises(ValueError, match="tracer_timed_rays"):
         quick_config(tracer_timed_rays=0)
+    # the CLI's help states the default without importing the benchmark (a literal there)
+    from ssffao.cli_bench import bench
+    help_text = next(p.help for p in bench.params if p.name == "tracer_timed_rays")
+    assert f"default {timing.TIMED_RAYS})" in help_text
