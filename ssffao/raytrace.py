@@ -150,6 +150,7 @@ class _SheetProbe:
         self.cam = camera_constants(camera)
         self.q = kernel_sheet(depth, camera.is_perspective)    # kept alive for sh
         self.sh = sheet_constants(self.q, camera.is_perspective)
+        self(np.zeros((0, 3)))      # compile or load the kernel here, in the worker's setup
 
     def __call__(self, points):
         from .fast.sheet import behind_sheet
