@@ -141,8 +141,8 @@ def _init_worker(vertices, faces, sheet=None):
 
 class _SheetProbe:
     """The inside test of one worker: :func:`_inside_sheet` by the Numba kernel
-    :func:`ssffao.fast.sheet.behind_sheet` (the same answers, bit for bit; the NumPy
-    version took about 40% of Embree's time per ray)."""
+    :func:`ssffao.fast.sheet.behind_sheet` (the same answers, bit for bit, at a fraction
+    of the NumPy version's cost per ray: docs/references.md)."""
 
     def __init__(self, depth, camera):
         from .fast.constants import camera_constants

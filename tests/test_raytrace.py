@@ -142,6 +142,7 @@ def test_the_workers_inside_test_is_the_numpy_definition(kind, rng):
     vertices, sky, outside the hull) on points placed on and near those cases."""
     from ssffao.camera import OrthographicCamera, PerspectiveCamera
     from ssffao.constants import HULL_TOL
+    from ssffao.geometry import sample_sheet
     from ssffao.raytrace import _SheetProbe, _inside_sheet
     h, w = 23, 31
     cam = (PerspectiveCamera(40.0, 37.0, w / 2, h / 2) if kind == "perspective"
@@ -158,7 +159,6 @@ def test_the_workers_inside_test_is_the_numpy_definition(kind, rng):
     v = np.where(lattice >= 2, np.floor(v) + 0.5 + snap[::-1], v)
     dia = rng.uniform(size=n) < 0.1                           # on a main diagonal
     v = np.where(dia, u - rng.integers(-h, w, n) + snap, v)
-    from ssffao.geometry import sample_sheet
     d_sheet = sample_sheet(depth, cam, u, v)
     d = np.where(np.isfinite(d_sheet), d_sheet, 5.0) * rng.choice(
         [1.0, 1 - 1e-12, 1 + 1e-12, 0.9, 1.1], n)              # on, just off and off the sheet
