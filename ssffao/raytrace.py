@@ -146,16 +146,16 @@ class _SheetProbe:
 
     def __init__(self, depth, camera):
         from .fast.constants import camera_constants
-        from .fast.sheet import kernel_sheet, sheet_constants
+        from .fast.sheet import behind_sheet, kernel_sheet, sheet_constants
+        self.kernel = behind_sheet
         self.cam = camera_constants(camera)
         self.q = kernel_sheet(depth, camera.is_perspective)    # kept alive for sh
         self.sh = sheet_constants(self.q, camera.is_perspective)
         self(np.zeros((0, 3)))      # compile or load the kernel here, in the worker's setup
 
     def __call__(self, points):
-        from .fast.sheet import behind_sheet
         out = np.empty(len(points), bool)
-        behind_sheet(self.sh, self.cam, np.ascontiguousarray(points, np.float64), out)
+        self.kernel(self.sh, self.cam, np.ascontiguousarray(points, np.float64), out)
         return out
 
 
