@@ -110,7 +110,8 @@ def _basis(n):
 
 def cosine_directions(normals, n_rays: int, rng) -> np.ndarray:
     """Stratified cosine-weighted unit directions around ``normals`` ``(m, 3)``:
-    an array ``(m, n_rays, 3)``."""
+    an array ``(m, n_rays, 3)`` (the definition, in NumPy; the tracer runs
+    :func:`_directions`)."""
     normals = np.asarray(normals, np.float64)
     xy = _strata(n_rays, rng, len(normals))
     x, y = _concentric(xy)
@@ -118,6 +119,18 @@ def cosine_directions(normals, n_rays: int, rng) -> np.ndarray:
     t1, t2 = _basis(normals)
     return (x[..., None] * t1[:, None] + y[..., None] * t2[:, None]
             + z[..., None] * normals[:, None])
+
+
+def _directions(normals, n_rays: int, rng) -> np.ndarray:
+    """:func:`cosine_directions` as ``(m n_rays, 3)``, from the same random numbers by the
+    Numba kernel :func:`ssffao.fast.rays.cosine_directions_from` (the same directions,
+    bit for bit, in a fraction of the time: docs/references.md)."""
+    from .fast.rays import cosine_directions_from
+    normals = np.ascontiguousarray(normals, np.float64)
+    xy = np.ascontiguousarray(_strata(n_rays, rng, len(normals)), np.float64)
+    out = np.empty((len(normals) * n_rays, 3))
+    cosine_directions_from(xy, normals, out)
+    return out
 
 
 # -- the tracing worker ------------------------------------------------------------
@@ -137,6 +150,7 @@ def _init_worker(vertices, faces, sheet=None):
     _SCENE.run(np.zeros((1, 3), np.float32), np.array([[0.0, 0.0, -1.0]], np.float32),
                query="DISTANCE")
     _SHEET = None if sheet is None else _SheetProbe(*sheet)
+    _directions(np.zeros((0, 3)), 1, np.random.default_rng(0))    # compile or load it here
 
 
 class _SheetProbe:
@@ -179,7 +193,7 @@ def _trace_chunk(args):
     it)."""
     origins, normals, deltas, n_rays, seed, chunk_id = args
     rng = np.random.default_rng([seed, chunk_id])
-    dirs = cosine_directions(normals, n_rays, rng).reshape(-1, 3)
+    dirs = _directions(normals, n_rays, rng)
     orig = np.repeat(origins, n_rays, axis=0)
     dist = _SCENE.run(orig.astype(np.float32), dirs.astype(np.float32), query="DISTANCE")
     dist = np.where(dist >= _MISS, np.float32(np.inf), dist)
@@ -250,8 +264,8 @@ def trace_ao(vertices, faces, origins, normals, falloff: Falloff, *, rays: int =
         out[sl] = f.mean(axis=1)
         if bent:
             # the chunk's directions again, from the chunk's own stream (_trace_chunk)
-            dirs = cosine_directions(chunks[ci][1], rays, np.random.default_rng([seed, ci]))
-            moment[sl] = np.mean((1.0 - f)[..., None] * dirs, axis=1)
+            dirs = _directions(chunks[ci][1], rays, np.random.default_rng([seed, ci]))
+            moment[sl] = np.mean((1.0 - f)[..., None] * dirs.reshape(len(f), rays, 3), axis=1)
         if bar:
             bar.update(1)
 

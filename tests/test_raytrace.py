@@ -23,6 +23,47 @@ def test_cosine_directions_are_stratified_and_cosine_weighted(rng):
     assert w2.shape == (2, 10, 3)
 
 
+@pytest.mark.parametrize("n_rays", [64, 16, 1, 10, 7])
+def test_the_tracers_directions_are_the_numpy_definition(n_rays, rng):
+    """The tracer forms its rays' directions with a Numba kernel from the same random
+    numbers; they must be the NumPy definition's bit for bit (square and Latin-hypercube
+    strata), for normals of every sign, on the axes and in the horizontal plane (the
+    tangent frame's sign switch at n_z = 0), and at the disk's centre (the concentric
+    map's 0 / 0). Bit for bit where NumPy's ``cos`` and ``sin`` are the C library's,
+    which the kernel calls (as on x86-64); a NumPy with vectorised float64
+    trigonometry of its own (a few ulp) gets the same directions to rounding."""
+    import math
+
+    from ssffao.raytrace import _directions
+    phi = rng.uniform(-np.pi / 4, 3 * np.pi / 4, 4096)          # the map's angles
+    libm = all(np.array_equal(f(phi), [g(p) for p in phi])
+               for f, g in ((np.cos, math.cos), (np.sin, math.sin)))
+    equal = (np.testing.assert_array_equal if libm else
+             lambda a, b: np.testing.assert_allclose(a, b, rtol=0, atol=2e-15))
+    m = 3000
+    nrm = rng.normal(size=(m, 3))
+    nrm[:6] = [[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, 1, 0], [0, -1, 0], [-1, 0, 0]]
+    nrm[6:40, 2] = 0.0                                         # n_z = +0
+    nrm[40:60, 2] = -0.0
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    want = cosine_directions(nrm, n_rays, np.random.default_rng([7, n_rays]))
+    got = _directions(nrm, n_rays, np.random.default_rng([7, n_rays]))
+    equal(got, want.reshape(-1, 3))
+    # the square's centre and corners, its edges' midpoints (the map's branches and ties)
+    from ssffao.fast.rays import cosine_directions_from
+    from ssffao.raytrace import _basis, _concentric
+    xy = np.array([[[0.5, 0.5], [0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.0], [0.0, 0.5],
+                    [0.25, 0.75], [0.75, 0.25], [0.5, 1.0], [1.0, 0.5]]] * 2)
+    n2 = np.array([[0.0, 0.0, 1.0], [0.36, -0.48, -0.8]])
+    x, y = _concentric(xy)
+    z = np.sqrt(np.maximum(0.0, 1 - x * x - y * y))
+    t1, t2 = _basis(n2)
+    want = x[..., None] * t1[:, None] + y[..., None] * t2[:, None] + z[..., None] * n2[:, None]
+    got = np.empty((20, 3))
+    cosine_directions_from(xy, n2, got)
+    equal(got, want.reshape(-1, 3))
+
+
 @pytest.mark.parametrize("falloff", ["rational", "linear", "constant"])
 @pytest.mark.parametrize("normal", [(0, 0, 1), (0.5, 0.3, 0.8), (-0.2, 0.9, 0.4)])
 def test_a_plane_is_never_occluded(falloff, normal):
