@@ -86,3 +86,26 @@ def test_no_tolerance_literal_outside_the_module():
                 if tok.type == tokenize.NUMBER and re.fullmatch(r"1e-\d+", tok.string.lower()):
                     found.append(f"{rel}:{tok.start[0]}: {tok.string}")
     assert not found, "tolerances belong in ssffao/constants.py: " + ", ".join(found)
+
+
+def test_no_sheet_point_lies_exactly_at_the_edge_tolerance(rng):
+    """The sheet sampler's edge tests compare a coordinate's distance to a pixel-centre
+    column, row or diagonal, ``|x - round(x)|``, with ``<= HULL_TOL``. Inside the hull a
+    coordinate ``x = u - 1/2`` is a multiple of 2^-54 px, and so is that distance (an
+    exact difference of such numbers), while ``HULL_TOL`` is not: no point lies exactly
+    at it, and ``<`` and ``<=`` decide alike (docs/ALGORITHM.md, section 8). A tolerance
+    that were a multiple would make the comparison's strictness part of the answer,
+    which no test pins down."""
+    tol = C.HULL_TOL
+    assert 0 < tol < 0.25
+    assert np.ldexp(tol, 54) % 1 != 0
+    # the premise, on screen coordinates u of every size within a few tolerances of a
+    # pixel centre: the distance of x = u - 1/2 (and of a difference x - y, the diagonal
+    # test's) to the lattice is a multiple of 2^-54, so never the tolerance itself
+    centre = np.floor(np.concatenate([rng.uniform(0, 4, 20000), rng.uniform(4, 1e4, 20000)]))
+    u = centre + 0.5 + rng.choice([1.0, -1.0, 0.5, -0.5, 2.0, 0.999, 1.001], centre.size) * tol
+    x = u - 0.5
+    for d in (x, x - x[::-1]):
+        dist = np.abs(d - np.round(d))
+        assert np.all(np.ldexp(dist, 54) % 1 == 0)
+        assert np.all(dist <= 4.01 * tol) and not np.any(dist == tol)
