@@ -11,7 +11,7 @@ e<5% in %, the bias (mean ``A - A_true`` in points: positive = too dark) and the
 time of the one frame (a single run: not a timing to compare on a busy machine).
 docs/benchmarks.md ("The defaults of 2026-12-25", and the candidates before them) has
 runs. Mipmap and sparse share ``b0``, the near field and the level schedule with ours, so
-``--baselines`` also runs sparse with each candidate, the fair comparison.
+``--baselines`` also runs sparse with each candidate that it reads, the fair comparison.
 ``--where PNG`` also maps the receivers where ours and sparse differ most; ``--time ROUNDS``
 times the candidates in turn instead (process CPU time, no ground truth).
 """
@@ -37,6 +37,11 @@ CANDIDATES = [("defaults", {}), ("b0 10, far_spacing 1", {"b0": 10, "far_spacing
               ("sector_scale 0.5", {"sector_scale": 0.5})]
 """Settings changed one at a time from the defaults; "b0 10, far_spacing 1" is the
 defaults until 2026-12-25 (the paper's bins)."""
+
+OURS_ONLY = {"lod_split", "sector_scale"}
+"""Settings of the proxy's sector windows and splits, which sparse does not read (its A is
+the same bit for bit with or without them): ``--baselines`` does not run sparse again for
+a candidate that changes only these."""
 
 
 def _errors(g, truth, settings, method="ssffao"):
@@ -78,7 +83,7 @@ def main(argv=None):
     rows.append(("sparse N=16", Settings(**base), "sparse"))
     if args.baselines:
         rows += [(f"sparse, {name}", Settings(**{**base, **kw}), "sparse")
-                 for name, kw in CANDIDATES[1:]]
+                 for name, kw in CANDIDATES[1:] if not set(kw) <= OURS_ONLY]
     sampled = {}
     for name, s, method in rows:
         e_a, e5, bias, sec, sampled[name] = _errors(g, truth, s, method)
