@@ -345,14 +345,14 @@ def _settings(directions, b0, views, lod, near_radius, far_only, falloff, radius
                     radius=radius)
 
 
-COMPILE_NOTE = "compiling kernels (first run only, under a minute on two cores)"
+COMPILE_NOTE = "compiling kernels (first run only, about a minute on two cores)"
 
 
 def _compile_note(method: str) -> str:
     """What ``ssffao ao`` / ``demo`` / ``bake`` say before a run that compiles."""
     if method == "ssffao":
         return COMPILE_NOTE
-    return (f"compiling the {method} method's kernels (its first run only, under a minute "
+    return (f"compiling the {method} method's kernels (its first run only, about a minute "
             "on two cores)")
 
 

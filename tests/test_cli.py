@@ -257,7 +257,7 @@ def test_compile_note_when_the_kernel_cache_is_cold(frame, tmp_path, monkeypatch
     import ssffao._jitcache as jc
     monkeypatch.setattr(jc, "kernels_cached", lambda method=None: False)
     r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy")
-    assert "compiling kernels (first run only, under a minute on two cores)" in r.stderr
+    assert "compiling kernels (first run only, about a minute on two cores)" in r.stderr
     assert "(including the first run's compile)" in r.stdout
     r = invoke("ao", frame["gbuffer"], "--out", tmp_path / "a.npy", "--method", "mipmap")
     assert "compiling the mipmap method's kernels (its first run only" in r.stderr
