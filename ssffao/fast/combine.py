@@ -76,6 +76,20 @@ STATE = np.dtype([
 
 @numba.njit(**JIT)
 def _frame(st, fr, rho0, kappa):
+    """Store a receiver-direction's slice frame and in-plane ray in its state record.
+
+    Parameters
+    ----------
+    st : STATE record
+        The receiver-direction's state (written: ``pa .. s``, ``rho0``, ``kappa``).
+    fr : tuple of 8 float
+        The slice frame ``(pa, pb, va, vb, ta, tb, c, s)``
+        (:func:`~ssffao.fast.slices.receiver_frame`; ``P`` in view units, ``V`` and ``t``
+        unit vectors of the slice plane, ``c = n . V``, ``s = n . t``).
+    rho0, kappa : float
+        The receiver's in-plane ray (per unit depth under perspective; orthographic:
+        ``rho`` in view units and ``kappa = 1``).
+    """
     st.pa, st.pb, st.va, st.vb, st.ta, st.tb, st.c, st.s = fr
     st.rho0, st.kappa = rho0, kappa
 

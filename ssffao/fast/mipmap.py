@@ -55,7 +55,25 @@ def empty_pyramid():
 
 @numba.njit(**JIT)
 def sample_pyramid(pyr, level, u, v):
-    """Bilinear, sky-aware depth of ``level`` at ``(u, v)`` (``inf`` if no texel)."""
+    """Bilinear, sky-aware depth of ``level`` at ``(u, v)`` (``inf`` if no texel).
+
+    Parameters
+    ----------
+    pyr : PyramidC
+        The packed depth pyramid (:func:`pack_pyramid`): per level its texels' depths,
+        valid flags and shape.
+    level : int
+        The pyramid level (texels of ``2^level`` pixels a side).
+    u, v : float
+        Screen point in pixels of the full buffer (``(0, 0)`` its top-left corner).
+
+    Returns
+    -------
+    float
+        The mean depth (view units) of the valid texels among the four around
+        ``(u, v)`` inside the level, weighted bilinearly; ``inf`` where no valid texel has
+        a positive weight.
+    """
     h, w = load_i64(pyr.heights, level), load_i64(pyr.widths, level)
     scale = float(1 << level)
     x = u / scale - 0.5

@@ -17,7 +17,25 @@ __all__ = ["near_end_int", "half_width", "level_run", "split_windows"]
 
 @numba.njit(**JIT)
 def near_end_int(s_p, sigma, near_radius, b0):
-    """``x_0`` of :func:`ssffao.reference.schedule.near_field_end`, as an integer."""
+    """``x_0`` of :func:`ssffao.reference.schedule.near_field_end`, as an integer: the
+    first level-0 bin boundary at least ``near_radius`` from the receiver in its sense.
+
+    Parameters
+    ----------
+    s_p : float
+        The receiver's along-line coordinate in the sweep grid (steps).
+    sigma : int
+        The sense of the march, ``+1`` or ``-1`` (``DirC.sigma``).
+    near_radius : float
+        The near field's radius (pixels = steps; ``Settings.near_radius``).
+    b0 : int
+        Bin length of LOD level 0 (steps).
+
+    Returns
+    -------
+    int
+        ``x_0`` (steps), a multiple of ``b0``.
+    """
     if sigma > 0:
         return b0 * int(math.ceil((s_p + near_radius) / b0))
     return b0 * int(math.floor((s_p - near_radius) / b0))
