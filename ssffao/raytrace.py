@@ -113,7 +113,13 @@ def cosine_directions(normals, n_rays: int, rng) -> np.ndarray:
     an array ``(m, n_rays, 3)`` (the definition, in NumPy; the tracer runs
     :func:`_directions`)."""
     normals = np.asarray(normals, np.float64)
-    xy = _strata(n_rays, rng, len(normals))
+    return _hemisphere(_strata(n_rays, rng, len(normals)), normals)
+
+
+def _hemisphere(xy, normals) -> np.ndarray:
+    """The directions ``(m, n, 3)`` of the points ``xy (m, n, 2)`` of the unit square: the
+    concentric map onto the disk, lifted onto the hemisphere around ``normals (m, 3)``
+    (what :func:`ssffao.fast.rays.cosine_directions_from` computes in Numba)."""
     x, y = _concentric(xy)
     z = np.sqrt(np.maximum(0.0, 1 - x * x - y * y))
     t1, t2 = _basis(normals)

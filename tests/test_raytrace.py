@@ -51,14 +51,11 @@ def test_the_tracers_directions_are_the_numpy_definition(n_rays, rng):
     equal(got, want.reshape(-1, 3))
     # the square's centre and corners, its edges' midpoints (the map's branches and ties)
     from ssffao.fast.rays import cosine_directions_from
-    from ssffao.raytrace import _basis, _concentric
+    from ssffao.raytrace import _hemisphere
     xy = np.array([[[0.5, 0.5], [0.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.0], [0.0, 0.5],
                     [0.25, 0.75], [0.75, 0.25], [0.5, 1.0], [1.0, 0.5]]] * 2)
     n2 = np.array([[0.0, 0.0, 1.0], [0.36, -0.48, -0.8]])
-    x, y = _concentric(xy)
-    z = np.sqrt(np.maximum(0.0, 1 - x * x - y * y))
-    t1, t2 = _basis(n2)
-    want = x[..., None] * t1[:, None] + y[..., None] * t2[:, None] + z[..., None] * n2[:, None]
+    want = _hemisphere(xy, n2)
     got = np.empty((20, 3))
     cosine_directions_from(xy, n2, got)
     equal(got, want.reshape(-1, 3))
