@@ -32,6 +32,11 @@ march's own cost per sample, the part of the far field that even a free integral
   arrays), the lanes' steps written out one after another (generated source); ``W = 1``
   is the scalar march with selects instead of the raise's branch.
 
+Each kernel is written out in full, with no helper that takes the lanes' arrays: Numba
+counts the references of an array at every call of a helper that takes one, even one it
+inlines, and a version of ``lanesW`` and ``splitW`` with the lane's window and its raise
+in two such helpers took 134-378 ns per sample instead of 38-42.
+
 Where the window's loads would need a gather, LLVM emits none for the CPU this project is
 measured on (``znver1``, whose gathers are microcoded), so no variant loads its lanes'
 sums as one vector. All variants must agree exactly: the same samples, raises and final
