@@ -6,36 +6,36 @@ schedule's bookkeeping per sample. A GPU marches the receivers of a warp togethe
 script measures what that layout buys on a CPU, in Numba, before the sampling kernel is
 rewritten around it.
 
-Both kernels below do the same work on the same data: the packed proxy of real sweep
+Every variant does the same work on the same data: the packed proxy of real sweep
 orientations (:func:`ssffao.fast.proxy.build_packed`) and the receivers' slice frames and
 start horizons (``combine._begin``, far-only), for both half-directions of each
 orientation. Each marches the far field's schedule (the LOD levels of
 :func:`ssffao.fast.schedule.level_run`), reads each bin's sector window from the running
-sums (the shrink of :func:`ssffao.fast.proxy.sector_sums`) and tests and raises the
-horizon (the test's coefficients and the new horizon's unit vector). Left out of both: the
-split tests of coarse bins, the raise integral and the reach skip. So the figure is the
-march's own cost per sample, the part of the far field that even a free integral leaves
-(docs/performance.md, "The far field, taken apart").
+sums as the far march does (:func:`_window`, by :func:`ssffao.fast.proxy.sector_sums`) and
+tests and raises the horizon (the test's coefficients and the new horizon's unit vector).
+Left out: the split tests of coarse bins, the raise integral and the reach skip. So the
+figure is the march's own cost per sample, the part of the far field that even a free
+integral leaves (docs/performance.md, "The far field, taken apart").
 
-* ``scalar``: one receiver after another, as ``fast.farfield.far_march`` is written.
+* ``scalar``: one receiver after another, as ``fast.farfield.far_march`` is written (the
+  raise a branch).
 * ``lanesW``: ``W`` consecutive receivers in sweep-line order (neighbours on a line, which
   read neighbouring bins) march together, their states in arrays of ``W``. Per step, every
-  lane takes its next sample with selects instead of branches (the window's shrink as
-  ``min(h, h_full)``, the raise as a masked update). Between runs of steps, a scalar loop
-  raises the level of the lanes whose run at their level is over; a lane whose march
-  ended idles until the group's last one ends.
-* ``splitW``: the same, each step in two loops over the lanes: the schedule and the
-  window's loads (integer work and scalar loads, the shrink as a rare branch), then the
-  horizon test and its masked update (floating point with selects: the loop LLVM
-  vectorizes, as its square roots and divisions in ``vsqrtpd``/``vdivpd`` show).
+  lane takes its next sample and tests it, the raise as selects (:func:`_raised`). Between
+  runs of steps, a scalar loop raises the level of the lanes whose run at their level is
+  over; a lane whose march ended idles until the group's last one ends.
+* ``splitW``: the same, each step in two loops over the lanes: every lane's window
+  (integer work and scalar loads), then every lane's test and raise (floating point with
+  selects: the loop LLVM vectorizes, as its square roots and divisions in
+  ``vsqrtpd``/``vdivpd`` show).
 * ``unrolledW``: ``W`` lanes with each lane's state in local variables (registers, not
   arrays), the lanes' steps written out one after another (generated source); ``W = 1``
-  is the scalar march with selects instead of the raise's branch.
+  is the scalar march with the raise as selects.
 
-Each kernel is written out in full, with no helper that takes the lanes' arrays: Numba
-counts the references of an array at every call of a helper that takes one, even one it
-inlines, and a version of ``lanesW`` and ``splitW`` with the lane's window and its raise
-in two such helpers took 134-378 ns per sample instead of 38-42.
+The helpers the kernels share take and return numbers only, never the lanes' arrays:
+Numba counts the references of an array at every call of a helper that takes one, even
+one it inlines, and a version of ``lanesW`` and ``splitW`` whose helpers took the lanes'
+arrays ran at 134-378 ns per sample instead of 38-42.
 
 Where the window's loads would need a gather, LLVM emits none for the CPU this project is
 measured on (``znver1``, whose gathers are microcoded), so no variant loads its lanes'
@@ -46,7 +46,7 @@ CPU time; ``scalar/it`` is the ratio of the summed times.
 
     ssffao render --scene shared:sponza --size 1280x720 --out G.npz
     python benchmarks/lockstep_march.py G.npz [--orientations 2] [--rounds 3]
-        [--lanes 4,8,16]
+        [--lanes 4,8,16] [--unroll 1,2,4]
 """
 
 from __future__ import annotations
@@ -60,20 +60,53 @@ import time
 import numba
 import numpy as np
 
-from ssffao.fast.memory import load_f64, load_i64
+from ssffao.fast.memory import load_i64
+from ssffao.fast.proxy import sector_sums
 from ssffao.fast.schedule import half_width, level_run, near_end_int
 
 BIG = 1 << 62
 
 
-@numba.njit(nogil=True, error_model="numpy")
+_JIT = dict(nogil=True, error_model="numpy")
+_INLINE = dict(_JIT, forceinline=True)      # helpers taking no arrays (see the docstring)
+
+
+@numba.njit(**_JIT)
 def _x0(s_p, sigma, near_radius, b0, out):
     """Each receiver's far-field start (``fast.schedule.near_end_int``)."""
     for i in range(s_p.shape[0]):
         out[i] = near_end_int(s_p[i], sigma, near_radius, b0)
 
 
-@numba.njit(nogil=True, error_model="numpy")
+@numba.njit(**_INLINE)
+def _window(data, off, nbs, k0s, n_lines, hw, sigma, level, size, idx, sp, ln):
+    """The sector window of the bin at boundary ``idx`` of ``level`` (bins of ``size``
+    steps): ``(sum a, sum b, n)`` as the far march reads it (``far_march``'s
+    ``_bin_sums``, by :func:`ssffao.fast.proxy.sector_sums`; ``n = 0``: no data, or the
+    bin is outside the level), ``a`` mirrored for ``sigma = -1``."""
+    sa, sb, cnt = sector_sums(data, load_i64(off, level), load_i64(nbs, level), n_lines, ln,
+                              (idx if sigma > 0 else idx - 1) - load_i64(k0s, level),
+                              half_width(sigma * (idx * size - sp) + size / 2.0, hw))
+    return -sa if sigma < 0 else sa, sb, cnt
+
+
+@numba.njit(**_INLINE)
+def _raised(sa, sb, cnt, pa, pb, va, vb, ta, tb, ga, gb, p_g, p_t, p_v, hc, hs):
+    """The horizon test of the window ``(sa, sb, cnt)`` and its raise as selects:
+    ``(up, ga, gb, p_g, hc, hs)``, the test's coefficients and the horizon changed only
+    where it passes. A window without data (``cnt = 0``, sums 0) fails the first test."""
+    nt = sa * ta + sb * tb - cnt * p_t
+    up = nt > 0.0 and sa * ga + sb * gb > cnt * p_g
+    nv = sa * va + sb * vb - cnt * p_v
+    r = math.sqrt(nv * nv + nt * nt)
+    ga = nt * va - nv * ta if up else ga
+    gb = nt * vb - nv * tb if up else gb
+    hc = nv / r if up else hc
+    hs = nt / r if up else hs
+    return up, ga, gb, pa * ga + pb * gb, hc, hs
+
+
+@numba.njit(**_JIT)
 def march_scalar(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
                  fr, s_p, line, x0, out_n, out_r, out_h):
     """One receiver after another (``far_march`` without splits, integral or reach).
@@ -95,47 +128,26 @@ def march_scalar(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
         n = 0
         raises = 0
         done = False
-        live = 0 <= ln < n_lines
         while not done:
             run = level_run(idx, size, sigma, sp, ratio) if level + 1 < n_lev else BIG
             k0 = load_i64(k0s, level)
             nb = load_i64(nbs, level)
-            base = load_i64(off, level) + ln * nb
             for j in range(run):
                 kk = (idx if sigma > 0 else idx - 1) - k0
                 if kk < 0 or kk >= nb:
                     done = True
                     break
-                ahead = sigma * (idx * size - sp)
+                sa, sb, cnt = _window(data, off, nbs, k0s, n_lines, hw, sigma, level, size,
+                                      idx, sp, ln)
                 n += 1
                 idx += sigma
-                if not live:
-                    continue
-                h = half_width(ahead + size / 2.0, hw)
-                row = base + kk
-                lo = 4 * (row - h * nb)
-                hi = 4 * (row + (h + 1) * nb)
-                if (ln - h < 0 or ln + h >= n_lines
-                        or load_f64(data, hi + 2) - load_f64(data, lo + 2) != 2 * h + 1):
-                    h_full = int(load_f64(data, 4 * row + 3))
-                    if h_full < 0:
-                        continue
-                    if h_full < h:
-                        h = h_full
-                    lo = 4 * (row - h * nb)
-                    hi = 4 * (row + (h + 1) * nb)
-                cnt = 2 * h + 1
-                sa = load_f64(data, hi) - load_f64(data, lo)
-                sb = load_f64(data, hi + 1) - load_f64(data, lo + 1)
-                if sigma < 0:
-                    sa = -sa
                 if sa * ta + sb * tb > cnt * p_t and sa * ga + sb * gb > cnt * p_g:
                     nv = sa * va + sb * vb - cnt * p_v
                     nt = sa * ta + sb * tb - cnt * p_t
                     ga, gb = nt * va - nv * ta, nt * vb - nv * tb
                     p_g = pa * ga + pb * gb
-                    ln_ = math.sqrt(nv * nv + nt * nt)
-                    hc, hs = nv / ln_, nt / ln_
+                    r = math.sqrt(nv * nv + nt * nt)
+                    hc, hs = nv / r, nt / r
                     raises += 1
             if not done:
                 level += 1
@@ -147,12 +159,15 @@ def march_scalar(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
         out_h[i, 1] = hs
 
 
-@numba.njit(nogil=True, error_model="numpy")
+@numba.njit(**_JIT)
 def march_lanes(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
-                fr, s_p, line, x0, out_n, out_r, out_h, W):
-    """``W`` receivers in lockstep, selects instead of branches within a run of steps.
+                fr, s_p, line, x0, out_n, out_r, out_h, W, two_loops):
+    """``W`` receivers in lockstep, their states in arrays of ``W``, the raise as selects.
 
-    Same arguments and results as :func:`march_scalar` (``W``: lanes)."""
+    Same arguments and results as :func:`march_scalar`; ``W``: lanes. Each step is one
+    loop over the lanes (each lane's window, then its test and raise) or, with
+    ``two_loops``, two: every lane's window (integer work and scalar loads), then every
+    lane's test and raise (floating point with selects, which LLVM vectorizes)."""
     n_rec = s_p.shape[0]
     pa = np.zeros(W)
     pb = np.zeros(W)
@@ -169,8 +184,6 @@ def march_lanes(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
     p_v = np.zeros(W)
     sp = np.zeros(W)
     ln = np.zeros(W, np.int64)
-    lnc = np.zeros(W, np.int64)      # the line clamped into the grid (addresses)
-    live = np.zeros(W, np.bool_)
     act = np.zeros(W, np.bool_)
     level = np.zeros(W, np.int64)
     size = np.zeros(W, np.int64)
@@ -178,141 +191,11 @@ def march_lanes(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
     run = np.zeros(W, np.int64)
     nb = np.zeros(W, np.int64)
     k0 = np.zeros(W, np.int64)
-    base = np.zeros(W, np.int64)
     cnt_n = np.zeros(W, np.int64)
-    cnt_r = np.zeros(W, np.int64)
-    for g in range(0, n_rec, W):
-        m = min(W, n_rec - g)
-        for j in range(W):
-            i = g + j if j < m else g
-            pa[j], pb[j], va[j], vb[j] = fr[i, 0], fr[i, 1], fr[i, 2], fr[i, 3]
-            ta[j], tb[j], hc[j], hs[j] = fr[i, 4], fr[i, 5], fr[i, 6], fr[i, 7]
-            ga[j] = hs[j] * va[j] - hc[j] * ta[j]
-            gb[j] = hs[j] * vb[j] - hc[j] * tb[j]
-            p_g[j] = pa[j] * ga[j] + pb[j] * gb[j]
-            p_t[j] = pa[j] * ta[j] + pb[j] * tb[j]
-            p_v[j] = pa[j] * va[j] + pb[j] * vb[j]
-            sp[j] = s_p[i]
-            ln[j] = line[i]
-            live[j] = 0 <= line[i] < n_lines
-            lnc[j] = min(max(line[i], 0), n_lines - 1)
-            act[j] = j < m
-            level[j] = 0
-            size[j] = b0
-            idx[j] = x0[i] // b0
-            run[j] = level_run(idx[j], b0, sigma, sp[j], ratio) if n_lev > 1 else BIG
-            nb[j] = load_i64(nbs, 0)
-            k0[j] = load_i64(k0s, 0)
-            base[j] = load_i64(off, 0) + lnc[j] * nb[j]
-            cnt_n[j] = 0
-            cnt_r[j] = 0
-        while True:
-            # between runs: lanes whose level's run is over rise (scalar)
-            steps = BIG
-            n_act = 0
-            for j in range(W):
-                if not act[j]:
-                    continue
-                while run[j] == 0:
-                    level[j] += 1
-                    size[j] <<= 1
-                    idx[j] >>= 1
-                    run[j] = (level_run(idx[j], size[j], sigma, sp[j], ratio)
-                              if level[j] + 1 < n_lev else BIG)
-                    nb[j] = load_i64(nbs, level[j])
-                    k0[j] = load_i64(k0s, level[j])
-                    base[j] = load_i64(off, level[j]) + lnc[j] * nb[j]
-                steps = min(steps, run[j])
-                n_act += 1
-            if n_act == 0:
-                break
-            for t in range(steps):
-                alive = 0
-                for j in range(W):
-                    kk = (idx[j] if sigma > 0 else idx[j] - 1) - k0[j]
-                    ok = act[j] and kk >= 0 and kk < nb[j]
-                    act[j] = ok
-                    kc = kk if ok else 0
-                    nbj = nb[j]
-                    ahead = sigma * (idx[j] * size[j] - sp[j])
-                    h = half_width(ahead + size[j] / 2.0, hw)
-                    row = base[j] + kc
-                    hf = int(load_f64(data, 4 * row + 3))
-                    h2 = min(h, hf)
-                    has = ok and live[j] and hf >= 0
-                    h2 = h2 if has else 0
-                    lo = 4 * (row - h2 * nbj)
-                    hi = 4 * (row + (h2 + 1) * nbj)
-                    cnt = 2 * h2 + 1
-                    sa = load_f64(data, hi) - load_f64(data, lo)
-                    sb = load_f64(data, hi + 1) - load_f64(data, lo + 1)
-                    if sigma < 0:
-                        sa = -sa
-                    nt = sa * ta[j] + sb * tb[j] - cnt * p_t[j]
-                    up = has and nt > 0.0 and sa * ga[j] + sb * gb[j] > cnt * p_g[j]
-                    nv = sa * va[j] + sb * vb[j] - cnt * p_v[j]
-                    ga_n = nt * va[j] - nv * ta[j]
-                    gb_n = nt * vb[j] - nv * tb[j]
-                    r = math.sqrt(nv * nv + nt * nt)
-                    ga[j] = ga_n if up else ga[j]
-                    gb[j] = gb_n if up else gb[j]
-                    p_g[j] = pa[j] * ga[j] + pb[j] * gb[j]
-                    hc[j] = nv / r if up else hc[j]
-                    hs[j] = nt / r if up else hs[j]
-                    cnt_n[j] += 1 if ok else 0
-                    cnt_r[j] += 1 if up else 0
-                    idx[j] += sigma if ok else 0
-                    run[j] -= 1
-                    alive += 1 if ok else 0
-                if alive == 0:
-                    break
-        for j in range(m):
-            out_n[g + j] = cnt_n[j]
-            out_r[g + j] = cnt_r[j]
-            out_h[g + j, 0] = hc[j]
-            out_h[g + j, 1] = hs[j]
-
-
-
-@numba.njit(nogil=True, error_model="numpy")
-def march_split(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
-                fr, s_p, line, x0, out_n, out_r, out_h, W):
-    """As :func:`march_lanes`, each step in two loops over the lanes: the schedule and
-    the window's loads (integer work and scalar loads), then the horizon test and its
-    masked update (floating-point selects, which LLVM vectorizes)."""
-    n_rec = s_p.shape[0]
-    pa = np.zeros(W)
-    pb = np.zeros(W)
-    va = np.zeros(W)
-    vb = np.zeros(W)
-    ta = np.zeros(W)
-    tb = np.zeros(W)
-    hc = np.zeros(W)
-    hs = np.zeros(W)
-    ga = np.zeros(W)
-    gb = np.zeros(W)
-    p_g = np.zeros(W)
-    p_t = np.zeros(W)
-    p_v = np.zeros(W)
-    sp = np.zeros(W)
-    ln = np.zeros(W, np.int64)
-    lnc = np.zeros(W, np.int64)      # the line clamped into the grid (addresses)
-    live = np.zeros(W, np.bool_)
-    act = np.zeros(W, np.bool_)
-    level = np.zeros(W, np.int64)
-    size = np.zeros(W, np.int64)
-    idx = np.zeros(W, np.int64)
-    run = np.zeros(W, np.int64)
-    nb = np.zeros(W, np.int64)
-    k0 = np.zeros(W, np.int64)
-    base = np.zeros(W, np.int64)
-    cnt_n = np.zeros(W, np.int64)
-    cnt_r = np.zeros(W, np.int64)
-    wa = np.zeros(W)
+    cnt_r = np.zeros(W)             # raises (floating point: the vectorized loop adds them)
+    wa = np.zeros(W)                # two_loops: each lane's window sums and count
     wb = np.zeros(W)
     wn = np.zeros(W)
-    wm = np.zeros(W)
-    rz = np.zeros(W)
     for g in range(0, n_rec, W):
         m = min(W, n_rec - g)
         for j in range(W):
@@ -326,8 +209,6 @@ def march_split(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
             p_v[j] = pa[j] * va[j] + pb[j] * vb[j]
             sp[j] = s_p[i]
             ln[j] = line[i]
-            live[j] = 0 <= line[i] < n_lines
-            lnc[j] = min(max(line[i], 0), n_lines - 1)
             act[j] = j < m
             level[j] = 0
             size[j] = b0
@@ -335,10 +216,8 @@ def march_split(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
             run[j] = level_run(idx[j], b0, sigma, sp[j], ratio) if n_lev > 1 else BIG
             nb[j] = load_i64(nbs, 0)
             k0[j] = load_i64(k0s, 0)
-            base[j] = load_i64(off, 0) + lnc[j] * nb[j]
             cnt_n[j] = 0
-            cnt_r[j] = 0
-            rz[j] = 0.0
+            cnt_r[j] = 0.0
         while True:
             # between runs: lanes whose level's run is over rise (scalar)
             steps = BIG
@@ -354,7 +233,6 @@ def march_split(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
                               if level[j] + 1 < n_lev else BIG)
                     nb[j] = load_i64(nbs, level[j])
                     k0[j] = load_i64(k0s, level[j])
-                    base[j] = load_i64(off, level[j]) + lnc[j] * nb[j]
                 steps = min(steps, run[j])
                 n_act += 1
             if n_act == 0:
@@ -363,62 +241,35 @@ def march_split(data, off, nbs, k0s, n_lines, n_lev, b0, ratio, hw, sigma,
                 alive = 0
                 for j in range(W):
                     kk = (idx[j] if sigma > 0 else idx[j] - 1) - k0[j]
-                    ok = act[j] and kk >= 0 and kk < nb[j]
-                    act[j] = ok
-                    kc = kk if ok else 0
-                    nbj = nb[j]
-                    ahead = sigma * (idx[j] * size[j] - sp[j])
-                    h = half_width(ahead + size[j] / 2.0, hw)
-                    row = base[j] + kc
-                    lo = 4 * (row - h * nbj)
-                    hi = 4 * (row + (h + 1) * nbj)
-                    has = ok and live[j]
-                    h2 = h
-                    if (ln[j] - h < 0 or ln[j] + h >= n_lines
-                            or load_f64(data, hi + 2) - load_f64(data, lo + 2) != 2 * h + 1):
-                        # the window shrinks (the buffer's edge, sky): rare, a branch
-                        hf = int(load_f64(data, 4 * row + 3))
-                        has = has and hf >= 0
-                        h2 = min(h, hf) if has else 0
-                        lo = 4 * (row - h2 * nbj)
-                        hi = 4 * (row + (h2 + 1) * nbj)
-                    sa = load_f64(data, hi) - load_f64(data, lo)
-                    wa[j] = -sa if sigma < 0 else sa
-                    wb[j] = load_f64(data, hi + 1) - load_f64(data, lo + 1)
-                    wn[j] = 2 * h2 + 1.0
-                    wm[j] = 1.0 if has else 0.0
-                    cnt_n[j] += 1 if ok else 0
-                    idx[j] += sigma if ok else 0
+                    act[j] = act[j] and kk >= 0 and kk < nb[j]
+                    # an ended lane stays at the bin outside its level where it ended: its
+                    # window has no data (n = 0, sums 0), which raises nothing
+                    sa, sb, cnt = _window(data, off, nbs, k0s, n_lines, hw, sigma, level[j],
+                                          size[j], idx[j], sp[j], ln[j])
+                    if two_loops:
+                        wa[j], wb[j], wn[j] = sa, sb, cnt
+                    else:
+                        up, ga[j], gb[j], p_g[j], hc[j], hs[j] = _raised(
+                            sa, sb, cnt, pa[j], pb[j], va[j], vb[j], ta[j], tb[j], ga[j],
+                            gb[j], p_g[j], p_t[j], p_v[j], hc[j], hs[j])
+                        cnt_r[j] += 1.0 if up else 0.0
+                    cnt_n[j] += 1 if act[j] else 0
+                    idx[j] += sigma if act[j] else 0
                     run[j] -= 1
-                    alive += 1 if ok else 0
-                for j in range(W):
-                    sa = wa[j]
-                    sb = wb[j]
-                    cnt = wn[j]
-                    nt = sa * ta[j] + sb * tb[j] - cnt * p_t[j]
-                    up = wm[j] > 0.0 and nt > 0.0 and sa * ga[j] + sb * gb[j] > cnt * p_g[j]
-                    nv = sa * va[j] + sb * vb[j] - cnt * p_v[j]
-                    ga_n = nt * va[j] - nv * ta[j]
-                    gb_n = nt * vb[j] - nv * tb[j]
-                    r = math.sqrt(nv * nv + nt * nt)
-                    ga[j] = ga_n if up else ga[j]
-                    gb[j] = gb_n if up else gb[j]
-                    p_g[j] = pa[j] * ga[j] + pb[j] * gb[j]
-                    hc[j] = nv / r if up else hc[j]
-                    hs[j] = nt / r if up else hs[j]
-                    rz[j] += 1.0 if up else 0.0
+                    alive += 1 if act[j] else 0
+                if two_loops:
+                    for j in range(W):
+                        up, ga[j], gb[j], p_g[j], hc[j], hs[j] = _raised(
+                            wa[j], wb[j], wn[j], pa[j], pb[j], va[j], vb[j], ta[j], tb[j],
+                            ga[j], gb[j], p_g[j], p_t[j], p_v[j], hc[j], hs[j])
+                        cnt_r[j] += 1.0 if up else 0.0
                 if alive == 0:
                     break
         for j in range(m):
             out_n[g + j] = cnt_n[j]
-            out_r[g + j] = int(rz[j])
+            out_r[g + j] = int(cnt_r[j])
             out_h[g + j, 0] = hc[j]
             out_h[g + j, 1] = hs[j]
-
-
-_STATE = ("pa", "pb", "va", "vb", "ta", "tb", "hc", "hs", "ga", "gb", "p_g", "p_t", "p_v",
-          "sp", "ln", "lnc", "live", "act", "level", "size", "idx", "run", "nb", "k0", "base",
-          "cn", "cr")
 
 
 def _unrolled_source(W):
@@ -438,8 +289,6 @@ def _unrolled_source(W):
         p_v@ = pa@ * va@ + pb@ * vb@
         sp@ = s_p[i@]
         ln@ = line[i@]
-        live@ = 0 <= ln@ < n_lines
-        lnc@ = min(max(ln@, 0), n_lines - 1)
         act@ = {j} < m
         level@ = 0
         size@ = b0
@@ -447,7 +296,6 @@ def _unrolled_source(W):
         run@ = level_run(idx@, b0, sigma, sp@, ratio) if n_lev > 1 else BIG
         nb@ = load_i64(nbs, 0)
         k0@ = load_i64(k0s, 0)
-        base@ = load_i64(off, 0) + lnc@ * nb@
         cn@ = 0
         cr@ = 0"""
     rise = """
@@ -460,38 +308,16 @@ def _unrolled_source(W):
                             if level@ + 1 < n_lev else BIG)
                     nb@ = load_i64(nbs, level@)
                     k0@ = load_i64(k0s, level@)
-                    base@ = load_i64(off, level@) + lnc@ * nb@
                 steps = min(steps, run@)
                 n_act += 1"""
     step = """
                 kk@ = (idx@ if sigma > 0 else idx@ - 1) - k0@
                 act@ = act@ and kk@ >= 0 and kk@ < nb@
-                kc@ = kk@ if act@ else 0
-                h@ = half_width(sigma * (idx@ * size@ - sp@) + size@ / 2.0, hw)
-                row@ = base@ + kc@
-                lo@ = 4 * (row@ - h@ * nb@)
-                hi@ = 4 * (row@ + (h@ + 1) * nb@)
-                has@ = act@ and live@
-                if (ln@ - h@ < 0 or ln@ + h@ >= n_lines
-                        or load_f64(data, hi@ + 2) - load_f64(data, lo@ + 2) != 2 * h@ + 1):
-                    hf@ = int(load_f64(data, 4 * row@ + 3))
-                    has@ = has@ and hf@ >= 0
-                    h@ = min(h@, hf@) if has@ else 0
-                    lo@ = 4 * (row@ - h@ * nb@)
-                    hi@ = 4 * (row@ + (h@ + 1) * nb@)
-                cnt@ = 2 * h@ + 1
-                sa@ = load_f64(data, hi@) - load_f64(data, lo@)
-                sb@ = load_f64(data, hi@ + 1) - load_f64(data, lo@ + 1)
-                if sigma < 0:
-                    sa@ = -sa@
-                nt@ = sa@ * ta@ + sb@ * tb@ - cnt@ * p_t@
-                up@ = has@ and nt@ > 0.0 and sa@ * ga@ + sb@ * gb@ > cnt@ * p_g@
-                nv@ = sa@ * va@ + sb@ * vb@ - cnt@ * p_v@
-                r@ = math.sqrt(nv@ * nv@ + nt@ * nt@)
-                ga@, gb@ = ((nt@ * va@ - nv@ * ta@, nt@ * vb@ - nv@ * tb@) if up@
-                            else (ga@, gb@))
-                p_g@ = pa@ * ga@ + pb@ * gb@
-                hc@, hs@ = (nv@ / r@, nt@ / r@) if up@ else (hc@, hs@)
+                sa@, sb@, cnt@ = _window(data, off, nbs, k0s, n_lines, hw, sigma, level@,
+                                         size@, idx@, sp@, ln@)
+                up@, ga@, gb@, p_g@, hc@, hs@ = _raised(
+                    sa@, sb@, cnt@, pa@, pb@, va@, vb@, ta@, tb@, ga@, gb@, p_g@, p_t@, p_v@,
+                    hc@, hs@)
                 cn@ += 1 if act@ else 0
                 cr@ += 1 if up@ else 0
                 idx@ += sigma if act@ else 0
@@ -523,7 +349,7 @@ def march_unrolled(W):
     (registers, not arrays), compiled from :func:`_unrolled_source`."""
     ns = dict(globals())
     exec(compile(_unrolled_source(W), f"<march_unrolled {W}>", "exec"), ns)
-    return numba.njit(nogil=True, error_model="numpy")(ns["march_unrolled"])
+    return numba.njit(**_JIT)(ns["march_unrolled"])
 
 
 def inputs(gbuffer, settings, n_orient):
@@ -611,8 +437,8 @@ def main(argv=None):
     cases = inputs(gb, Settings(far_only=True, radius=default_radius(gb)), a.orientations)
     variants = {"scalar": (march_scalar, ())}
     for W in (int(v) for v in a.lanes.split(",")):
-        variants[f"lanes{W}"] = (march_lanes, (W,))
-        variants[f"split{W}"] = (march_split, (W,))
+        variants[f"lanes{W}"] = (march_lanes, (W, False))
+        variants[f"split{W}"] = (march_lanes, (W, True))
     for W in (int(v) for v in a.unroll.split(",")):
         variants[f"unrolled{W}"] = (march_unrolled(W), ())
     # compile, and check that every variant does exactly the scalar march's work
